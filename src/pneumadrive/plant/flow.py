@@ -1,0 +1,210 @@
+"""Flow stage of a three-way servodistributor: the static characteristic q_m(u, p).
+
+Two forms (PHYSICS.md section 2): the analytic map, a supply orifice and an exhaust
+orifice of ISO 6358 sonic conductance opened by the spool, with leakage; and a measured
+map read from a CSV file (u [V] x p [Pa] grid -> q_m [kg/s]) interpolated bilinearly.
+q_m > 0 fills the chamber.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+
+from .._compile import kernel
+from ..errors import ParameterError
+from .layout import (B_CR, C_LEAK, C_MAX, FLOW_TABLE, P_EXHAUST, P_SUPPLY, R_LAM, RHO_0,
+                     T_REF, T_SUPPLY, U_MAX)
+
+
+@kernel
+def flow_function(r, b_cr, r_lam):
+    """ISO 6358 Phi(r) of the pressure ratio r = p_down / p_up in [0, 1].
+
+    1 when choked (r <= b_cr), the elliptic law above, made linear over the last
+    ``r_lam`` of the ratio so that its slope stays finite at r -> 1.
+    """
+    if r <= b_cr:
+        return 1.0
+    r1 = 1.0 - r_lam
+    if r < r1:
+        s = (r - b_cr) / (1.0 - b_cr)
+        return math.sqrt(1.0 - s * s)
+    s1 = (r1 - b_cr) / (1.0 - b_cr)
+    return math.sqrt(1.0 - s1 * s1) * (1.0 - r) / r_lam
+
+
+@kernel
+def orifice(conductance, p_a, temp_a, p_b, temp_b, rho_0, t_ref, b_cr, r_lam):
+    """Mass flow [kg/s] from side a to side b through an ISO 6358 restriction.
+
+    Flow reverses when p_b > p_a; the upstream temperature is that of the side it
+    comes from.
+    """
+    if p_a >= p_b:
+        return conductance * rho_0 * p_a * math.sqrt(t_ref / temp_a) * flow_function(
+            p_b / p_a, b_cr, r_lam)
+    return -conductance * rho_0 * p_b * math.sqrt(t_ref / temp_b) * flow_function(
+        p_a / p_b, b_cr, r_lam)
+
+
+@kernel
+def analytic_flow(u, p, temp, P):
+    """q_m [kg/s] into a chamber at pressure p [Pa] and temperature temp [K], spool at u [V]."""
+    opening = u / P[U_MAX]
+    span = P[C_MAX] - P[C_LEAK]
+    c_in = P[C_LEAK] + span * min(max(opening, 0.0), 1.0)
+    c_out = P[C_LEAK] + span * min(max(-opening, 0.0), 1.0)
+    q_in = orifice(c_in, P[P_SUPPLY], P[T_SUPPLY], p, temp, P[RHO_0], P[T_REF], P[B_CR], P[R_LAM])
+    q_out = orifice(c_out, p, temp, P[P_EXHAUST], P[T_SUPPLY], P[RHO_0], P[T_REF], P[B_CR],
+                    P[R_LAM])
+    return q_in - q_out
+
+
+@kernel
+def _cell(P, start, n, value):
+    """Index i of the grid cell [g[i], g[i+1]] holding value, g = P[start:start + n]
+    (the edge cells extrapolate)."""
+    if value <= P[start]:
+        return 0
+    if value >= P[start + n - 1]:
+        return n - 2
+    lo, hi = 0, n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if P[start + mid] <= value:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@kernel
+def table_flow(u, p, P, at):
+    """Bilinear interpolation of a measured map packed in P from index ``at``.
+
+    The packing is [n_u, n_p, u grid, p grid, q row-major (u, p)] (see :func:`pack_table`);
+    u is clamped to the grid, p extrapolates linearly.
+    """
+    n_u = int(P[at])
+    n_p = int(P[at + 1])
+    gu = at + 2
+    gp = gu + n_u
+    gq = gp + n_p
+    u = min(max(u, P[gu]), P[gu + n_u - 1])
+    i = _cell(P, gu, n_u, u)
+    j = _cell(P, gp, n_p, p)
+    su = (u - P[gu + i]) / (P[gu + i + 1] - P[gu + i])
+    sp = (p - P[gp + j]) / (P[gp + j + 1] - P[gp + j])
+    r0 = gq + i * n_p + j
+    r1 = r0 + n_p
+    q0 = P[r0] + sp * (P[r0 + 1] - P[r0])
+    q1 = P[r1] + sp * (P[r1 + 1] - P[r1])
+    return q0 + su * (q1 - q0)
+
+
+@kernel
+def valve_flow(u, p, temp, P):
+    """The plant's flow stage: the measured map when one is packed, else the analytic one."""
+    at = int(P[FLOW_TABLE])
+    if at > 0:
+        return table_flow(u, p, P, at)
+    return analytic_flow(u, p, temp, P)
+
+
+def pack_table(u: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """The packed form of a map that :func:`table_flow` reads."""
+    return np.concatenate([[float(u.size), float(p.size)], u, p, q.ravel()])
+
+
+@dataclass(frozen=True)
+class FlowMap:
+    """A tabulated static characteristic: ``q[i, j]`` is q_m(u[i], p[j]) [kg/s].
+
+    Grids are strictly increasing; u in volts, p in pascals (absolute).
+    """
+
+    u: np.ndarray
+    p: np.ndarray
+    q: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name in ("u", "p"):
+            g = getattr(self, name)
+            if g.ndim != 1 or g.size < 2 or not np.all(np.diff(g) > 0):
+                raise ParameterError(f"flow map {name} grid: needs at least 2 strictly "
+                                     f"increasing values, got {g.size}")
+        if self.q.shape != (self.u.size, self.p.size):
+            raise ParameterError(f"flow map q: shape {self.q.shape}, expected "
+                                 f"({self.u.size}, {self.p.size})")
+        if not np.all(np.isfinite(self.q)):
+            raise ParameterError("flow map q: all values must be finite")
+
+    def __call__(self, u, p):
+        """q_m at (u, p), broadcasting; the same interpolation as the compiled plant."""
+        packed = pack_table(self.u, self.p, self.q)
+        u_b, p_b = np.broadcast_arrays(np.asarray(u, float), np.asarray(p, float))
+        out = np.empty(u_b.shape)
+        for idx in np.ndindex(u_b.shape):
+            out[idx] = table_flow(u_b[idx], p_b[idx], packed, 0)
+        return out
+
+    @classmethod
+    def from_csv(cls, path: str | Path) -> "FlowMap":
+        """Read a map from CSV with the header ``u_V,p_Pa,qm_kg_s``, one row per grid point.
+
+        The rows must cover the full rectangular grid of the distinct u and p values once.
+        A malformed file is refused with its line number and the reason.
+        """
+        path = Path(path)
+        try:
+            handle = path.open(newline="", encoding="utf-8")
+        except OSError as exc:
+            raise ParameterError(f"{path}: cannot read the flow map ({exc.strerror})") from None
+        points: dict[tuple[float, float], float] = {}
+        with handle:
+            rows = csv.reader(handle)
+            header = next(rows, None)
+            if header is None or [h.strip() for h in header] != ["u_V", "p_Pa", "qm_kg_s"]:
+                raise ParameterError(f"{path}:1: header must be 'u_V,p_Pa,qm_kg_s', got {header}")
+            for row in rows:
+                line = rows.line_num
+                if not row or all(not c.strip() for c in row):
+                    continue
+                if len(row) != 3:
+                    raise ParameterError(f"{path}:{line}: expected 3 columns, got {len(row)}")
+                try:
+                    u, p, q = (float(c) for c in row)
+                except ValueError:
+                    raise ParameterError(f"{path}:{line}: not a number in {row}") from None
+                if not all(math.isfinite(x) for x in (u, p, q)):
+                    raise ParameterError(f"{path}:{line}: values must be finite, got {row}")
+                if p <= 0.0:
+                    raise ParameterError(f"{path}:{line}: p_Pa = {p:g} must be > 0 (absolute)")
+                if (u, p) in points:
+                    raise ParameterError(f"{path}:{line}: duplicate point u = {u:g} V, p = {p:g} Pa")
+                points[(u, p)] = q
+        if not points:
+            raise ParameterError(f"{path}: the flow map has no data rows")
+        u_grid = np.array(sorted({k[0] for k in points}))
+        p_grid = np.array(sorted({k[1] for k in points}))
+        if len(points) != u_grid.size * p_grid.size:
+            raise ParameterError(
+                f"{path}: {len(points)} points do not fill the {u_grid.size} x {p_grid.size} "
+                "grid of their u and p values")
+        q = np.array([[points[(u, p)] for p in p_grid] for u in u_grid])
+        return cls(u_grid, p_grid, q)
+
+    def to_csv(self, path: str | Path) -> None:
+        """Write the map in the format :meth:`from_csv` reads."""
+        with Path(path).open("w", newline="", encoding="utf-8") as handle:
+            w = csv.writer(handle)
+            w.writerow(["u_V", "p_Pa", "qm_kg_s"])
+            for i, u in enumerate(self.u):
+                for j, p in enumerate(self.p):
+                    w.writerow([repr(float(u)), repr(float(p)), repr(float(self.q[i, j]))])

@@ -1,0 +1,83 @@
+"""Physical units of parameters: parsing ``"80 mm"`` into SI, and naming the SI unit.
+
+A quantity in a parameter file is either a bare number, taken in the field's SI unit,
+or a string ``"<number> <unit>"`` with a unit of the field's dimension.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .errors import ParameterError
+
+# SI unit of a dimension -> {accepted spelling: factor to SI}
+_UNITS: dict[str, dict[str, float]] = {
+    "m": {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6},
+    "m^2": {"m^2": 1.0, "cm^2": 1e-4, "mm^2": 1e-6},
+    "m^3": {"m^3": 1.0, "L": 1e-3, "cm^3": 1e-6, "mm^3": 1e-9},
+    "kg": {"kg": 1.0, "g": 1e-3},
+    "kg/m^3": {"kg/m^3": 1.0},
+    "Pa": {"Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "bar": 1e5},
+    "N": {"N": 1.0, "kN": 1e3},
+    "N s/m": {"N s/m": 1.0, "N/(m/s)": 1.0},
+    "s/m": {"s/m": 1.0},
+    "K": {"K": 1.0},
+    "J/(kg K)": {"J/(kg K)": 1.0},
+    "Hz": {"Hz": 1.0, "kHz": 1e3},
+    "V": {"V": 1.0, "mV": 1e-3},
+    "s": {"s": 1.0, "ms": 1e-3},
+    "m^3/(s Pa)": {"m^3/(s Pa)": 1.0, "L/(min bar)": 1e-3 / 60.0 / 1e5},
+    "1": {"": 1.0, "1": 1.0, "%": 1e-2},
+}
+
+
+def parse_quantity(field: str, value: object, unit: str) -> float:
+    """Return ``value`` in the SI unit ``unit``.
+
+    Parameters
+    ----------
+    field : str
+        Dotted name of the parameter, for error messages.
+    value : float or str
+        A number (already in ``unit``) or a string ``"<number> <unit>"``.
+    unit : str
+        The field's SI unit, a key of the unit table.
+    """
+    if isinstance(value, bool):
+        raise ParameterError(f"{field} = {value!r}: expected a number in {unit}, not a boolean")
+    if isinstance(value, (int, float)):
+        number = float(value)
+    elif isinstance(value, str):
+        text = value.strip()
+        head, _, tail = text.partition(" ")
+        try:
+            number = float(head)
+        except ValueError:
+            raise ParameterError(
+                f"{field} = {value!r}: expected '<number> <unit>' with unit one of "
+                f"{_allowed(unit)}"
+            ) from None
+        spelled = tail.strip()
+        factors = _UNITS[unit]
+        if spelled not in factors:
+            raise ParameterError(
+                f"{field} = {value!r}: unit {spelled or '(none)'!r} is not one of {_allowed(unit)}"
+            )
+        number *= factors[spelled]
+    else:
+        raise ParameterError(
+            f"{field} = {value!r}: expected a number in {unit} or a string '<number> <unit>'"
+        )
+    if not math.isfinite(number):
+        raise ParameterError(f"{field} = {value!r}: must be finite")
+    return number
+
+
+def format_quantity(value: float, unit: str) -> str:
+    """Format an SI value with its unit so that :func:`parse_quantity` reads it back exactly."""
+    return repr(float(value)) if unit == "1" else f"{float(value)!r} {unit}"
+
+
+def _allowed(unit: str) -> str:
+    names = [u for u in _UNITS[unit] if u]
+    return "{" + ", ".join(names) + "}"
