@@ -2,11 +2,44 @@
 
 The NumPy error model lets a division by zero give inf (caught by the loop's health
 check) instead of a Python exception check on every division in the hot path.
+
+numba's on-disk cache checks only the source file of the function it compiles, not the
+files of the kernels it calls, so an edited callee could run stale. The cache therefore
+lives in a folder named after a hash of the whole package's source (unless the user
+set ``NUMBA_CACHE_DIR``): any change to any kernel starts a fresh cache.
 """
 
+import hashlib
+import os
+from pathlib import Path
+
+import numba
 from numba import njit
 
 
-def kernel(fn):
-    """Compile ``fn`` as a cached nopython kernel."""
-    return njit(cache=True, error_model="numpy")(fn)
+def _cache_dir() -> str:
+    digest = hashlib.sha256()
+    root = Path(__file__).parent
+    for path in sorted(root.rglob("*.py")):
+        digest.update(path.relative_to(root).as_posix().encode())
+        digest.update(path.read_bytes())
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return str(base / "pneumadrive" / f"numba-{digest.hexdigest()[:16]}")
+
+
+if not os.environ.get("NUMBA_CACHE_DIR"):
+    numba.config.CACHE_DIR = _cache_dir()
+
+
+def kernel(fn=None, *, inline: bool = False):
+    """Compile ``fn`` as a cached nopython kernel.
+
+    ``inline=True`` inlines it into its callers at numba's level, which removes the
+    reference counting of the arrays it is passed: for the once-per-step functions.
+    """
+    options = {"cache": True, "error_model": "numpy"}
+    if inline:
+        options["inline"] = "always"
+    if fn is None:
+        return lambda f: njit(**options)(f)
+    return njit(**options)(fn)

@@ -15,7 +15,7 @@ import numpy as np
 from ._compile import kernel
 from .errors import ParameterError, SimulationError
 from .params import Bench
-from .plant.drive import (advance, applied_force, chamber_temperatures, dry_friction, pack,
+from .plant.drive import (MAX_EVENTS_PER_STEP, advance, applied_force, chamber_temperatures, dry_friction, pack,
                           rates)
 from .plant.friction import mode_at_rest
 from .plant.layout import (EVENT_BUFFER_FULL, EVENT_NAMES, NON_FINITE, NON_POSITIVE_PRESSURE,
@@ -35,7 +35,7 @@ SIGNALS = (
 _STATUS = {
     NON_FINITE: "the state became non-finite (NaN or inf)",
     NON_POSITIVE_PRESSURE: "a chamber pressure fell to zero or below",
-    TOO_MANY_EVENTS: f"more than {50} friction or end-stop events in one integration step "
+    TOO_MANY_EVENTS: f"more than {MAX_EVENTS_PER_STEP} friction or end-stop events in one integration step "
                      "(Zeno behaviour; try a smaller step)",
     EVENT_BUFFER_FULL: "the event buffer is full",
 }
@@ -61,20 +61,20 @@ class InitialState:
 def _record(out, k, x, modes, u_p, u_n, P):
     dx = rates(x, modes[0], u_p, u_n, P)
     t_p, t_n = chamber_temperatures(x[PP], x[PN], P)
-    out[k, 0] = x[Y]
-    out[k, 1] = x[V]
-    out[k, 2] = dx[V]
-    out[k, 3] = x[PP]
-    out[k, 4] = x[PN]
-    out[k, 5] = t_p
-    out[k, 6] = t_n
-    out[k, 7] = x[XP]
-    out[k, 8] = x[XN]
-    out[k, 9] = u_p
-    out[k, 10] = u_n
-    out[k, 11] = applied_force(x, P)
-    out[k, 12] = dry_friction(x, modes[0], P)
-    out[k, 13] = modes[0]
+    out[0, k] = x[Y]
+    out[1, k] = x[V]
+    out[2, k] = dx[V]
+    out[3, k] = x[PP]
+    out[4, k] = x[PN]
+    out[5, k] = t_p
+    out[6, k] = t_n
+    out[7, k] = x[XP]
+    out[8, k] = x[XN]
+    out[9, k] = u_p
+    out[10, k] = u_n
+    out[11, k] = applied_force(x, P)
+    out[12, k] = dry_friction(x, modes[0], P)
+    out[13, k] = modes[0]
 
 
 @kernel
@@ -97,8 +97,8 @@ def run_open_loop(P, state, modes, commands, sample_time, substeps, out, ev_t, e
                   ev_count):
     """Open-loop sampled-data run: commands[k] is held over [k Ts, (k+1) Ts).
 
-    ``state`` (NX floats) and ``modes`` are updated in place; out[k] records the plant at
-    t = k Ts (before the k-th command acts) and out[n] the final state.
+    ``state`` (NX floats) and ``modes`` are updated in place; out[:, k] records the plant
+    at t = k Ts (before the k-th command acts) and out[:, n] the final state.
     Returns (status, samples done).
     """
     n = commands.shape[0]
@@ -254,7 +254,7 @@ def simulate(bench: Bench, commands: np.ndarray | Callable[[float], tuple[float,
     x, modes, P = initial_vector(bench, initial or InitialState())
     
     n = cmds.shape[0]
-    out = np.zeros((n + 1, len(SIGNALS)))
+    out = np.empty((len(SIGNALS), n + 1))
     ev_t = np.zeros(max_events)
     ev_kind = np.zeros(max_events, dtype=np.int64)
     ev_count = np.zeros(1, dtype=np.int64)
@@ -272,8 +272,8 @@ def _state_dict(x: np.ndarray) -> dict[str, float]:
 
 
 def _result(out, ev_t, ev_kind, sample_time, info) -> Result:
-    t = np.arange(out.shape[0]) * sample_time
-    signals = {name: out[:, i].copy() for i, (name, _) in enumerate(SIGNALS)}
+    t = np.arange(out.shape[1]) * sample_time
+    signals = {name: out[i] for i, (name, _) in enumerate(SIGNALS)}
     units = dict(SIGNALS)
     events = [Event(float(tt), EVENT_NAMES[int(kk)]) for tt, kk in zip(ev_t, ev_kind)]
     return Result(t=t, signals=signals, units=units, events=events, sample_time=sample_time,

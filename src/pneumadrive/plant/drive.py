@@ -29,9 +29,9 @@ from .layout import (A11, A12, A13, AREA_N, AREA_P, B_CR, C_LEAK, C_MAX, EV_BREA
 
 # The event location stops when the bracket on the event time is this narrow [s].
 EVENT_TIME_TOL = 1e-13
-MAX_EVENTS_PER_STEP = 50
-# A rebound slower than this [m/s] ends as an inelastic contact (no Zeno bouncing).
-MIN_REBOUND_SPEED = 1e-6
+MAX_EVENTS_PER_STEP = 200
+# A rebound slower than this [m/s] ends as a lasting contact: no Zeno bouncing.
+MIN_REBOUND_SPEED = 1e-3
 
 
 def pack(bench: Bench, p_p0: float, p_n0: float, t_p0: float, t_n0: float) -> np.ndarray:
@@ -268,12 +268,14 @@ def transition(which, x, modes, P):
         modes[1] = 0
         return kind, _with_motion(x, mode * P[HALF_STROKE], rebound)
     x = _with_motion(x, mode * P[HALF_STROKE], 0.0)
-    modes[1] = mode
-    modes[0] = mode_at_rest(applied_force(x, P), P[FS_POS], P[FS_NEG], mode)
+    new = mode_at_rest(applied_force(x, P), P[FS_POS], P[FS_NEG], mode)
+    modes[0] = new
+    # resting against the stop, or already pushed away from it (e.g. by the air cushion)
+    modes[1] = mode if new == 0 else 0
     return kind, x
 
 
-@kernel
+@kernel(inline=True)
 def advance(x, modes, t, h, u_p, u_n, P, ev_t, ev_kind, ev_count):
     """Advance the plant by one integration step h from time t, with events inside.
 
