@@ -1,26 +1,34 @@
-"""The sampled-data loop: every sample a command is held (zero-order hold) on both valves
-while the plant is integrated between samples in compiled code.
+"""The sampled-data loop: at every sample t = k Ts the controller reads the measurement
+and the reference and sets the two valve commands, held (zero-order hold) while the
+plant is integrated to the next sample in compiled code.
 
-The one entry point is :func:`simulate`.
+The one entry point is :func:`simulate`: open loop (commands per sample) or closed loop
+(a controller and a trajectory). Built-in laws run inside the compiled loop; any other
+controller runs through a generic path that calls its Python ``step`` every sample
+around the same compiled plant.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
-
 from ._compile import kernel
+from .control.base import Controller, Measurement, Reference
+from .control.switching import supervise
 from .errors import ParameterError, SimulationError
 from .params import Bench
-from .plant.drive import (MAX_EVENTS_PER_STEP, advance, applied_force, chamber_temperatures, dry_friction, pack,
-                          rates)
+from .plant.drive import (MAX_EVENTS_PER_STEP, advance, applied_force, chamber_temperatures,
+                          dry_friction, pack)
+from .plant.equilibrium import rest_pressures
 from .plant.friction import mode_at_rest
 from .plant.layout import (EVENT_BUFFER_FULL, EVENT_NAMES, NON_FINITE, NON_POSITIVE_PRESSURE,
-                           NX, OK, PN, PP, TOO_MANY_EVENTS, U_MAX, V, XN, XP, Y)
+                           MASS, NX, OK, PN, PP, TOO_MANY_EVENTS, U_MAX, V, VISCOUS, XN, XP, Y)
 from .result import Event, Result
+from .trajectory import Trajectory
 
 DEFAULT_SAMPLE_TIME = 1e-3
 # Integration steps per sample: the smallest count that meets the accuracy bound
@@ -32,11 +40,16 @@ SIGNALS = (
     ("T_P", "K"), ("T_N", "K"), ("x_P", "V"), ("x_N", "V"), ("u_P", "V"), ("u_N", "V"),
     ("F_a", "N"), ("F_f", "N"), ("mode", "1"),
 )
+# closed loop: the reference and the controller's own signals
+CONTROL_SIGNALS = (
+    ("y_d", "m"), ("v_d", "m/s"), ("a_d", "m/s^2"), ("ctrl_mode", "1"), ("p_P_d", "Pa"),
+    ("p_N_d", "Pa"),
+)
 _STATUS = {
     NON_FINITE: "the state became non-finite (NaN or inf)",
     NON_POSITIVE_PRESSURE: "a chamber pressure fell to zero or below",
-    TOO_MANY_EVENTS: f"more than {MAX_EVENTS_PER_STEP} friction or end-stop events in one integration step "
-                     "(Zeno behaviour; try a smaller step)",
+    TOO_MANY_EVENTS: f"more than {MAX_EVENTS_PER_STEP} friction or end-stop events in one "
+                     "integration step (Zeno behaviour; try a smaller step)",
     EVENT_BUFFER_FULL: "the event buffer is full",
 }
 
@@ -45,11 +58,12 @@ _STATUS = {
 class InitialState:
     """Initial state of the drive; spools start centred and at rest.
 
-    Pressures default to the leakage equilibrium of a centred valve (phi(p) = 0), the
-    state of a drive left with its valves at 0 V; temperatures default to T_S.
+    Pressures default to the rest pressures (:func:`~pneumadrive.plant.equilibrium.
+    rest_pressures`: zero flow in both chambers under a push-pull command, zero applied
+    force); temperatures default to T_S.
     """
 
-    position: float = 0.0          # [m], in [-l/2, l/2]
+    position: float | None = None  # [m], in [-l/2, l/2]; default 0 (closed loop: y_d(0))
     velocity: float = 0.0          # [m/s]
     pressure_p: float | None = None  # [Pa] absolute
     pressure_n: float | None = None  # [Pa] absolute
@@ -58,12 +72,11 @@ class InitialState:
 
 
 @kernel
-def _record(out, k, x, modes, u_p, u_n, P):
-    dx = rates(x, modes[0], u_p, u_n, P)
+def _record(out, k, x, modes, acc, u_p, u_n, P):
     t_p, t_n = chamber_temperatures(x[PP], x[PN], P)
     out[0, k] = x[Y]
     out[1, k] = x[V]
-    out[2, k] = dx[V]
+    out[2, k] = acc
     out[3, k] = x[PP]
     out[4, k] = x[PN]
     out[5, k] = t_p
@@ -75,6 +88,14 @@ def _record(out, k, x, modes, u_p, u_n, P):
     out[11, k] = applied_force(x, P)
     out[12, k] = dry_friction(x, modes[0], P)
     out[13, k] = modes[0]
+
+
+@kernel
+def _acceleration(x, modes, P):
+    """The carriage's acceleration [m/s^2] (exactly 0 while stuck), as in rates()."""
+    if modes[0] == 0:
+        return 0.0
+    return (applied_force(x, P) - P[VISCOUS] * x[V] - dry_friction(x, modes[0], P)) / P[MASS]
 
 
 @kernel
@@ -93,6 +114,30 @@ def _as_tuple(a):
 
 
 @kernel
+def _sample(P, x, modes, acc, k, t, u_p, u_n, sample_time, substeps, out, ev_t, ev_kind,
+            ev_count):
+    """Record the plant at sample k (its acceleration there is acc), then integrate it to
+    the next sample with the commands held: (status, new state)."""
+    lim = P[U_MAX]
+    u_p = min(max(u_p, -lim), lim)
+    u_n = min(max(u_n, -lim), lim)
+    _record(out, k, x, modes, acc, u_p, u_n, P)
+    h = sample_time / substeps
+    status = OK
+    for j in range(substeps):
+        status, x = advance(x, modes, t + j * h, h, u_p, u_n, P, ev_t, ev_kind, ev_count)
+        if status != OK:
+            return status, x
+    return _healthy(x), x
+
+
+@kernel
+def _measure_ideal(x, acc):
+    """Ideal sensors: the exact y, v, a, p_P, p_N at the sample (a = 0 while stuck)."""
+    return x[Y], x[V], acc, x[PP], x[PN]
+
+
+@kernel
 def run_open_loop(P, state, modes, commands, sample_time, substeps, out, ev_t, ev_kind,
                   ev_count):
     """Open-loop sampled-data run: commands[k] is held over [k Ts, (k+1) Ts).
@@ -102,49 +147,106 @@ def run_open_loop(P, state, modes, commands, sample_time, substeps, out, ev_t, e
     Returns (status, samples done).
     """
     n = commands.shape[0]
-    h = sample_time / substeps
-    lim = P[U_MAX]
-    u_p = 0.0
-    u_n = 0.0
     x = _as_tuple(state)
     status = OK
     k = 0
     for k in range(n):
-        t = k * sample_time
-        u_p = min(max(commands[k, 0], -lim), lim)
-        u_n = min(max(commands[k, 1], -lim), lim)
-        _record(out, k, x, modes, u_p, u_n, P)
-        for j in range(substeps):
-            status, x = advance(x, modes, t + j * h, h, u_p, u_n, P, ev_t, ev_kind, ev_count)
-            if status != OK:
-                break
-        if status == OK:
-            status = _healthy(x)
+        status, x = _sample(P, x, modes, _acceleration(x, modes, P), k, k * sample_time,
+                            commands[k, 0], commands[k, 1], sample_time, substeps, out, ev_t,
+                            ev_kind, ev_count)
         if status != OK:
             break
     for i in range(NX):
         state[i] = x[i]
     if status != OK:
         return status, k
-    _record(out, n, x, modes, u_p, u_n, P)
+    lim = P[U_MAX]
+    _record(out, n, x, modes, _acceleration(x, modes, P), min(max(commands[n - 1, 0], -lim), lim),
+            min(max(commands[n - 1, 1], -lim), lim), P)
     return OK, n
 
 
-def leakage_equilibrium(bench: Bench) -> float:
-    """The pressure [Pa] where a centred valve's leakage phi(p) = q_m(0, p) is zero."""
-    from scipy.optimize import brentq
+@kernel
+def _record_control(ctl, k, ref, mem):
+    ctl[0, k] = ref[0, k]
+    ctl[1, k] = ref[1, k]
+    ctl[2, k] = ref[2, k]
+    ctl[3, k] = mem[0]
+    ctl[4, k] = mem[1]
+    ctl[5, k] = mem[2]
 
-    from .plant.drive import characteristic
 
-    q = characteristic(bench)
-    lo, hi = bench.supply.exhaust_pressure, bench.supply.supply_pressure
-    return brentq(lambda p: float(q(0.0, p)), lo * (1 + 1e-9), hi * (1 - 1e-9), xtol=1e-6)
+@kernel
+def run_closed_loop(P, state, modes, C, mem, ref, sample_time, substeps, out, ctl, ev_t,
+                    ev_kind, ev_count):
+    """Closed-loop run of a built-in law (packed in C, state mem) on the reference
+    ref[:, k] = (y_d, v_d, a_d, j_d) at t = k Ts, k = 0..n. Returns (status, samples done).
+    """
+    n = ref.shape[1] - 1
+    x = _as_tuple(state)
+    status = OK
+    k = 0
+    u_p = 0.0
+    u_n = 0.0
+    acc = 0.0
+    for k in range(n + 1):
+        acc = _acceleration(x, modes, P)
+        y, v, a, p_p, p_n = _measure_ideal(x, acc)
+        u_p, u_n = supervise(C, mem, y, v, a, p_p, p_n, ref[0, k], ref[1, k], ref[2, k],
+                             ref[3, k])
+        _record_control(ctl, k, ref, mem)
+        if k == n:
+            break
+        status, x = _sample(P, x, modes, acc, k, k * sample_time, u_p, u_n, sample_time,
+                            substeps, out, ev_t, ev_kind, ev_count)
+        if status != OK:
+            break
+    for i in range(NX):
+        state[i] = x[i]
+    if status != OK:
+        return status, k
+    _record(out, n, x, modes, acc, min(max(u_p, -P[U_MAX]), P[U_MAX]),
+            min(max(u_n, -P[U_MAX]), P[U_MAX]), P)
+    return OK, n
 
 
-def initial_vector(bench: Bench, initial: InitialState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Validate an initial state; return (x0, modes0, packed parameters)."""
+@kernel
+def plant_sample(P, state, modes, k, u_p, u_n, sample_time, substeps, out, ev_t, ev_kind,
+                 ev_count):
+    """The generic path's step: one sample of the plant from Python; returns the status."""
+    x = _as_tuple(state)
+    status, x = _sample(P, x, modes, _acceleration(x, modes, P), k, k * sample_time, u_p, u_n,
+                        sample_time, substeps, out, ev_t, ev_kind, ev_count)
+    for i in range(NX):
+        state[i] = x[i]
+    return status
+
+
+@kernel
+def plant_measure(P, state, modes):
+    """The generic path's ideal measurement."""
+    x = _as_tuple(state)
+    return _measure_ideal(x, _acceleration(x, modes, P))
+
+
+@kernel
+def plant_record(P, state, modes, k, u_p, u_n, out):
+    lim = P[U_MAX]
+    x = _as_tuple(state)
+    _record(out, k, x, modes, _acceleration(x, modes, P), min(max(u_p, -lim), lim),
+            min(max(u_n, -lim), lim), P)
+
+
+def initial_vector(bench: Bench, initial: InitialState, *, position: float = 0.0
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Validate an initial state; return (x0, modes0, packed parameters).
+
+    ``position`` [m] is used when the initial state leaves it unset.
+    """
     half = bench.cylinder.stroke / 2.0
     su = bench.supply
+    if initial.position is None:
+        initial = dataclasses.replace(initial, position=position)
     if not -half <= initial.position <= half:
         raise ParameterError(f"initial.position = {initial.position:g} m: outside the stroke "
                              f"[{-half:g}, {half:g}] m")
@@ -156,8 +258,8 @@ def initial_vector(bench: Bench, initial: InitialState) -> tuple[np.ndarray, np.
     for name in ("pressure_p", "pressure_n"):
         p = getattr(initial, name)
         if p is None:
-            p_rest = leakage_equilibrium(bench) if p_rest is None else p_rest
-            p = p_rest
+            p_rest = rest_pressures(bench)[:2] if p_rest is None else p_rest
+            p = p_rest[0 if name == "pressure_p" else 1]
         if not su.exhaust_pressure <= p <= su.supply_pressure:
             raise ParameterError(f"initial.{name} = {p:g} Pa: outside the allowed range "
                                  f"[{su.exhaust_pressure:g}, {su.supply_pressure:g}] Pa")
@@ -211,26 +313,36 @@ def _commands_array(commands, duration, sample_time) -> np.ndarray:
     return np.ascontiguousarray(arr)
 
 
-def simulate(bench: Bench, commands: np.ndarray | Callable[[float], tuple[float, float]], *,
-             duration: float | None = None, sample_time: float = DEFAULT_SAMPLE_TIME,
-             substeps: int = DEFAULT_SUBSTEPS, initial: InitialState | None = None,
+def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], tuple[float, float]],
+             *, trajectory: Trajectory | None = None, duration: float | None = None,
+             sample_time: float = DEFAULT_SAMPLE_TIME, substeps: int = DEFAULT_SUBSTEPS,
+             initial: InitialState | None = None, compiled: bool = True,
              max_events: int = 100_000) -> Result:
-    """Simulate the drive under open-loop valve commands held for one sample each.
+    """Simulate the drive in open loop or under a controller.
 
     Parameters
     ----------
     bench : Bench
-        The drive's parameters.
-    commands : array of shape (n, 2) or callable
-        (u_P, u_N) [V] per sample, or a function of t [s] giving them; saturated at the
-        valve's command limit.
+        The drive's parameters (the plant).
+    inputs : Controller, array of shape (n, 2), or callable
+        A controller (see :mod:`pneumadrive.control.base`), or open-loop (u_P, u_N) [V]
+        per sample, or a function of t [s] giving them. Commands saturate at the valve's
+        command limit.
+    trajectory : Trajectory
+        The desired trajectory; required with a controller.
     duration : float, optional
-        [s]; required with a function, checked against an array.
+        [s]; required with a command function, checked against a command array;
+        defaults to the trajectory's end in closed loop.
     sample_time : float
         Ts [s] of the zero-order hold, in (0, 0.1].
     substeps : int
         Runge-Kutta steps per sample, >= 1.
     initial : InitialState, optional
+        Defaults: at rest at y_d(0) (or 0), at the rest pressures, at T_S.
+    compiled : bool
+        Run a built-in law inside the compiled loop (True) or through the generic
+        Python path (False; same result, slower). Other controllers always use the
+        generic path.
 
     Returns
     -------
@@ -250,20 +362,74 @@ def simulate(bench: Bench, commands: np.ndarray | Callable[[float], tuple[float,
         raise ParameterError(f"substeps = {substeps!r}: expected an integer in [1, 10000]")
     if duration is not None and not (isinstance(duration, (int, float)) and duration > 0):
         raise ParameterError(f"duration = {duration!r} s: must be > 0")
-    cmds = _commands_array(commands, duration, sample_time)
-    x, modes, P = initial_vector(bench, initial or InitialState())
-    
-    n = cmds.shape[0]
-    out = np.empty((len(SIGNALS), n + 1))
+    closed = hasattr(inputs, "step") and hasattr(inputs, "reset")
+    initial = initial or InitialState()
     ev_t = np.zeros(max_events)
     ev_kind = np.zeros(max_events, dtype=np.int64)
     ev_count = np.zeros(1, dtype=np.int64)
-    status, k = run_open_loop(P, x, modes, cmds, float(sample_time), substeps, out, ev_t,
-                              ev_kind, ev_count)
+    info = {"substeps": substeps}
+    if not closed:
+        if trajectory is not None:
+            raise ParameterError("trajectory: only used with a controller (inputs has no step())")
+        cmds = _commands_array(inputs, duration, sample_time)
+        x, modes, P = initial_vector(bench, initial)
+        out = np.empty((len(SIGNALS), cmds.shape[0] + 1))
+        status, k = run_open_loop(P, x, modes, cmds, float(sample_time), substeps, out, ev_t,
+                                  ev_kind, ev_count)
+        ctl = None
+    else:
+        if not isinstance(trajectory, Trajectory):
+            raise ParameterError("trajectory: a Trajectory is required with a controller")
+        if trajectory.half_stroke > bench.cylinder.stroke / 2 + 1e-12:
+            raise ParameterError(f"trajectory: made for a half stroke of {trajectory.half_stroke:g} m, "
+                                 f"the bench's is {bench.cylinder.stroke / 2:g} m")
+        end = trajectory.end if duration is None else duration
+        n = int(round(end / sample_time))
+        if n < 1:
+            raise ParameterError(f"duration = {end:g} s: shorter than one sample")
+        ref = np.ascontiguousarray(trajectory.evaluate(np.arange(n + 1) * sample_time))
+        x, modes, P = initial_vector(bench, initial, position=float(ref[0, 0]))
+        out = np.empty((len(SIGNALS), n + 1))
+        ctl = np.empty((len(CONTROL_SIGNALS), n + 1))
+        packed = inputs.compiled() if (compiled and hasattr(inputs, "compiled")) else None
+        info["path"] = "compiled" if packed is not None else "generic"
+        if packed is not None:
+            C, mem = packed
+            status, k = run_closed_loop(P, x, modes, C, mem, ref, float(sample_time), substeps,
+                                        out, ctl, ev_t, ev_kind, ev_count)
+        else:
+            status, k = _generic_loop(inputs, P, x, modes, ref, float(sample_time), substeps,
+                                      out, ctl, ev_t, ev_kind, ev_count)
     if status != OK:
         raise SimulationError(_STATUS[status], time=(k + 1) * sample_time, state=_state_dict(x))
-    return _result(out, ev_t[: ev_count[0]], ev_kind[: ev_count[0]], sample_time,
-                   info={"substeps": substeps})
+    return _result(out, ctl, ev_t[: ev_count[0]], ev_kind[: ev_count[0]], sample_time, info)
+
+
+def _generic_loop(controller, P, x, modes, ref, sample_time, substeps, out, ctl, ev_t,
+                  ev_kind, ev_count):
+    """The closed loop in Python around the compiled plant, for any controller."""
+    n = ref.shape[1] - 1
+    monitor = getattr(controller, "monitor", None)
+    u_p = u_n = 0.0
+    for k in range(n + 1):
+        m = Measurement(*plant_measure(P, x, modes))
+        r = Reference(*(float(v) for v in ref[:, k]))
+        if k == 0:
+            controller.reset(m, r)
+        u_p, u_n = (float(u) for u in controller.step(k * sample_time, m, r))
+        if not (np.isfinite(u_p) and np.isfinite(u_n)):
+            raise SimulationError("the controller returned a non-finite command",
+                                  time=k * sample_time, state=_state_dict(x))
+        ctl[:3, k] = ref[:3, k]
+        ctl[3:, k] = monitor() if monitor else (0.0, 0.0, 0.0)
+        if k == n:
+            break
+        status = plant_sample(P, x, modes, k, u_p, u_n, sample_time, substeps, out, ev_t,
+                              ev_kind, ev_count)
+        if status != OK:
+            return status, k
+    plant_record(P, x, modes, n, u_p, u_n, out)
+    return OK, n
 
 
 def _state_dict(x: np.ndarray) -> dict[str, float]:
@@ -271,10 +437,13 @@ def _state_dict(x: np.ndarray) -> dict[str, float]:
     return {n: float(v) for n, v in zip(names, x)}
 
 
-def _result(out, ev_t, ev_kind, sample_time, info) -> Result:
+def _result(out, ctl, ev_t, ev_kind, sample_time, info) -> Result:
     t = np.arange(out.shape[1]) * sample_time
     signals = {name: out[i] for i, (name, _) in enumerate(SIGNALS)}
     units = dict(SIGNALS)
+    if ctl is not None:
+        signals.update({name: ctl[i] for i, (name, _) in enumerate(CONTROL_SIGNALS)})
+        units.update(CONTROL_SIGNALS)
     events = [Event(float(tt), EVENT_NAMES[int(kk)]) for tt, kk in zip(ev_t, ev_kind)]
     return Result(t=t, signals=signals, units=units, events=events, sample_time=sample_time,
                   info=info)

@@ -23,7 +23,8 @@ from .layout import (A11, A12, A13, AREA_N, AREA_P, B_CR, C_LEAK, C_MAX, EV_BREA
                      EV_BREAKAWAY_POS, EV_IMPACT_NEG, EV_IMPACT_POS, EV_REVERSAL, EV_STICK,
                      EVENT_BUFFER_FULL, F_EXT, FC_NEG, FC_POS, FLOW_TABLE, FS_NEG, FS_POS,
                      GAS_R, HALF_STROKE, KAPPA, MASS, NP, OK, P_EXHAUST, P_REF_N, P_REF_P,
-                     P_SUPPLY, PN, PP, R_LAM, RESTITUTION, RHO_0, STRIBECK, T_EXP, T_REF,
+                     P_SUPPLY, PN, PP, R_LAM, RESTITUTION, RHO_0, ROOT_REF_N, ROOT_REF_P,
+                     ROOT_SUPPLY, STRIBECK, T_EXP, T_REF,
                      T_REF_N, T_REF_P, T_SUPPLY, TOO_MANY_EVENTS, U_MAX, V, VDEAD_N, VDEAD_P,
                      VISCOUS, Y)
 
@@ -66,6 +67,10 @@ def pack(bench: Bench, p_p0: float, p_n0: float, t_p0: float, t_n0: float) -> np
     P[P_REF_P], P[P_REF_N] = p_p0, p_n0
     P[T_REF_P], P[T_REF_N] = t_p0, t_n0
     P[T_EXP] = (bench.air.polytropic_index - 1.0) / bench.air.polytropic_index
+    # sqrt(T_0 / T) factors of the flow: supply air, and each chamber at its reference
+    P[ROOT_SUPPLY] = math.sqrt(fl.reference_temperature / su.supply_temperature)
+    P[ROOT_REF_P] = math.sqrt(fl.reference_temperature / t_p0)
+    P[ROOT_REF_N] = math.sqrt(fl.reference_temperature / t_n0)
     path = bench.map_path()
     if path is None:
         return P
@@ -87,6 +92,13 @@ def chamber_temperatures(p_p, p_n, P):
     """T_P, T_N [K] from the polytropic law T^k p^(1-k) = const (PHYSICS.md section 2)."""
     return (P[T_REF_P] * (p_p / P[P_REF_P]) ** P[T_EXP],
             P[T_REF_N] * (p_n / P[P_REF_N]) ** P[T_EXP])
+
+
+@kernel
+def _chamber_air(p, p_ref, t_ref, root_ref, P):
+    """(T [K], sqrt(T_0 / T)) of a chamber by the polytropic law, with a single power."""
+    theta = (p / p_ref) ** (0.5 * P[T_EXP])
+    return t_ref * theta * theta, root_ref / theta
 
 
 @kernel
@@ -112,9 +124,10 @@ def rates(x, mode, u_p, u_n, P):
     (Eq. 1, 2)."""
     y, v, p_p, p_n, xp, xp1, xp2, xn, xn1, xn2 = x
     vol_p, vol_n = chamber_volumes(y, P)
-    t_p, t_n = chamber_temperatures(p_p, p_n, P)
-    q_p = valve_flow(xp, p_p, t_p, P)
-    q_n = valve_flow(xn, p_n, t_n, P)
+    t_p, root_p = _chamber_air(p_p, P[P_REF_P], P[T_REF_P], P[ROOT_REF_P], P)
+    t_n, root_n = _chamber_air(p_n, P[P_REF_N], P[T_REF_N], P[ROOT_REF_N], P)
+    q_p = valve_flow(xp, p_p, root_p, P)
+    q_n = valve_flow(xn, p_n, root_n, P)
     dp_p = P[KAPPA] / vol_p * (P[GAS_R] * t_p * q_p - P[AREA_P] * p_p * v)
     dp_n = P[KAPPA] / vol_n * (P[GAS_R] * t_n * q_n + P[AREA_N] * p_n * v)
     if mode == 0:
@@ -154,13 +167,22 @@ def _rk4_sum(x, h, a, b, c, d):
 
 
 @kernel
+def _flush(z):
+    # Spool states decaying under a constant command reach subnormal floats, which make
+    # every operation on them ~100 times slower; below 1e-150 V they are zero.
+    return z if abs(z) > 1e-150 else 0.0
+
+
+@kernel
 def rk4_step(x, mode, h, u_p, u_n, P):
     """One classical Runge-Kutta step of size h from x (the commands are held)."""
     k1 = rates(x, mode, u_p, u_n, P)
     k2 = rates(_axpy(x, 0.5 * h, k1), mode, u_p, u_n, P)
     k3 = rates(_axpy(x, 0.5 * h, k2), mode, u_p, u_n, P)
     k4 = rates(_axpy(x, h, k3), mode, u_p, u_n, P)
-    return _rk4_sum(x, h, k1, k2, k3, k4)
+    z = _rk4_sum(x, h, k1, k2, k3, k4)
+    return (z[0], z[1], z[2], z[3], _flush(z[4]), _flush(z[5]), _flush(z[6]), _flush(z[7]),
+            _flush(z[8]), _flush(z[9]))
 
 
 @kernel
@@ -321,13 +343,13 @@ def characteristic(bench: Bench) -> "Callable":
     at p [Pa]; the identification of the control model samples it.
     """
     P = pack(bench, 1e5, 1e5, bench.supply.supply_temperature, bench.supply.supply_temperature)
-    t_s = bench.supply.supply_temperature
+    root_s = math.sqrt(bench.flow.reference_temperature / bench.supply.supply_temperature)
 
     def q_m(u, p):
         u_b, p_b = np.broadcast_arrays(np.asarray(u, float), np.asarray(p, float))
         out = np.empty(u_b.shape)
         for idx in np.ndindex(u_b.shape):
-            out[idx] = valve_flow(u_b[idx], p_b[idx], t_s, P)
+            out[idx] = valve_flow(u_b[idx], p_b[idx], root_s, P)
         return out
 
     return q_m

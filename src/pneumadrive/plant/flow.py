@@ -19,7 +19,7 @@ import numpy as np
 from .._compile import kernel
 from ..errors import ParameterError
 from .layout import (B_CR, C_LEAK, C_MAX, FLOW_TABLE, P_EXHAUST, P_SUPPLY, R_LAM, RHO_0,
-                     T_REF, T_SUPPLY, U_MAX)
+                     ROOT_SUPPLY, U_MAX)
 
 
 @kernel
@@ -40,29 +40,28 @@ def flow_function(r, b_cr, r_lam):
 
 
 @kernel
-def orifice(conductance, p_a, temp_a, p_b, temp_b, rho_0, t_ref, b_cr, r_lam):
+def orifice(conductance, p_a, root_a, p_b, root_b, rho_0, b_cr, r_lam):
     """Mass flow [kg/s] from side a to side b through an ISO 6358 restriction.
 
-    Flow reverses when p_b > p_a; the upstream temperature is that of the side it
-    comes from.
+    ``root_X`` = sqrt(T_0 / T_X) is the temperature factor of side X (T_0 the ISO
+    reference temperature); the upstream side's applies. Flow reverses when p_b > p_a.
     """
     if p_a >= p_b:
-        return conductance * rho_0 * p_a * math.sqrt(t_ref / temp_a) * flow_function(
-            p_b / p_a, b_cr, r_lam)
-    return -conductance * rho_0 * p_b * math.sqrt(t_ref / temp_b) * flow_function(
-        p_a / p_b, b_cr, r_lam)
+        return conductance * rho_0 * p_a * root_a * flow_function(p_b / p_a, b_cr, r_lam)
+    return -conductance * rho_0 * p_b * root_b * flow_function(p_a / p_b, b_cr, r_lam)
 
 
 @kernel
-def analytic_flow(u, p, temp, P):
-    """q_m [kg/s] into a chamber at pressure p [Pa] and temperature temp [K], spool at u [V]."""
+def analytic_flow(u, p, root_t, P):
+    """q_m [kg/s] into a chamber at pressure p [Pa], spool at u [V]; root_t = sqrt(T_0 / T)
+    of the chamber's air (the supply and the atmosphere are at T_S)."""
     opening = u / P[U_MAX]
     span = P[C_MAX] - P[C_LEAK]
     c_in = P[C_LEAK] + span * min(max(opening, 0.0), 1.0)
     c_out = P[C_LEAK] + span * min(max(-opening, 0.0), 1.0)
-    q_in = orifice(c_in, P[P_SUPPLY], P[T_SUPPLY], p, temp, P[RHO_0], P[T_REF], P[B_CR], P[R_LAM])
-    q_out = orifice(c_out, p, temp, P[P_EXHAUST], P[T_SUPPLY], P[RHO_0], P[T_REF], P[B_CR],
-                    P[R_LAM])
+    root_s = P[ROOT_SUPPLY]
+    q_in = orifice(c_in, P[P_SUPPLY], root_s, p, root_t, P[RHO_0], P[B_CR], P[R_LAM])
+    q_out = orifice(c_out, p, root_t, P[P_EXHAUST], root_s, P[RHO_0], P[B_CR], P[R_LAM])
     return q_in - q_out
 
 
@@ -109,12 +108,13 @@ def table_flow(u, p, P, at):
 
 
 @kernel
-def valve_flow(u, p, temp, P):
-    """The plant's flow stage: the measured map when one is packed, else the analytic one."""
+def valve_flow(u, p, root_t, P):
+    """The plant's flow stage: the measured map when one is packed, else the analytic one
+    (root_t = sqrt(T_0 / T) of the chamber's air)."""
     at = int(P[FLOW_TABLE])
     if at > 0:
         return table_flow(u, p, P, at)
-    return analytic_flow(u, p, temp, P)
+    return analytic_flow(u, p, root_t, P)
 
 
 def pack_table(u: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:

@@ -23,9 +23,9 @@ NX = 10
     KAPPA, GAS_R, T_SUPPLY, P_SUPPLY, P_EXHAUST,
     A11, A12, A13, U_MAX,
     C_MAX, C_LEAK, B_CR, R_LAM, RHO_0, T_REF, FLOW_TABLE,
-    P_REF_P, P_REF_N, T_REF_P, T_REF_N, T_EXP,
-) = range(35)
-NP = 35
+    P_REF_P, P_REF_N, T_REF_P, T_REF_N, T_EXP, ROOT_SUPPLY, ROOT_REF_P, ROOT_REF_N,
+) = range(38)
+NP = 38
 
 # friction modes
 SLIP_POS, STICK, SLIP_NEG = 1, 0, -1

@@ -1,0 +1,165 @@
+"""The control model (Eq. 5-10): q_m(u, p) ~= phi(p) + psi(p, sgn u) u, identified.
+
+phi, psi+ (u > 0) and psi- (u < 0) are degree-5 polynomials in p fitted by least
+squares to the static characteristic sampled on a (u, p) grid over the physical domain
+(Eq. 6), as a flow test bench measures it: from a measured map or from the analytic
+map, never from the plant's formulas. Friction is neglected and T_P = T_N = T_S (the
+controller's assumptions). The polynomials are in the normalised pressure
+``s = (p - P_E) / (P_S - P_E)`` in [0, 1], for conditioning.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._compile import kernel
+from ..errors import ParameterError
+from ..params import Bench
+
+DEGREE = 5
+
+
+class IdentificationError(ParameterError):
+    """The static characteristic does not give a usable control model."""
+
+
+@kernel
+def horner(coef, s):
+    """Polynomial with coefficients ``coef`` (highest power first) at s."""
+    acc = 0.0
+    for c in coef:
+        acc = acc * s + c
+    return acc
+
+
+@dataclass(frozen=True)
+class ControlModel:
+    """The identified flow model and the constants the control laws use.
+
+    Attributes
+    ----------
+    phi, psi_pos, psi_neg : ndarray, shape (DEGREE + 1,)
+        Coefficients in s = (p - p_low) / (p_high - p_low), highest power first;
+        phi in kg/s, psi in kg/(s V).
+    p_low, p_high : float
+        [Pa] the fitted pressure domain (P_E, P_S).
+    r2 : dict
+        R^2 of each fit: ``{"phi": ..., "psi+": ..., "psi-": ...}``.
+    """
+
+    phi: np.ndarray
+    psi_pos: np.ndarray
+    psi_neg: np.ndarray
+    p_low: float
+    p_high: float
+    r2: dict
+    u_limit: float
+
+    def _s(self, p):
+        return (np.asarray(p, float) - self.p_low) / (self.p_high - self.p_low)
+
+    def leakage(self, p):
+        """phi(p) [kg/s]."""
+        return np.polyval(self.phi, self._s(p))
+
+    def gain(self, p, sign):
+        """psi(p, sgn u) [kg/(s V)]; sign > 0 selects psi+, else psi-."""
+        return np.polyval(self.psi_pos if sign > 0 else self.psi_neg, self._s(p))
+
+    def flow(self, u, p):
+        """The model's q_m(u, p) = phi(p) + psi(p, sgn u) u [kg/s]."""
+        u = np.asarray(u, float)
+        s = self._s(p)
+        psi = np.where(u > 0, np.polyval(self.psi_pos, s), np.polyval(self.psi_neg, s))
+        return np.polyval(self.phi, s) + psi * u
+
+    def packed(self) -> np.ndarray:
+        """[p_low, p_high, phi (6), psi+ (6), psi- (6)] for the compiled laws."""
+        return np.concatenate([[self.p_low, self.p_high], self.phi, self.psi_pos, self.psi_neg])
+
+
+@dataclass(frozen=True)
+class CharacteristicData:
+    """A sampled static characteristic: q[i, j] = q_m(u[i], p[j])."""
+
+    u: np.ndarray
+    p: np.ndarray
+    q: np.ndarray
+
+
+def sample_characteristic(bench: Bench, *, u_step: float = 0.5, n_p: int = 25,
+                          characteristic: Callable | None = None) -> CharacteristicData:
+    """Sample the valve's static characteristic on a grid over the physical domain.
+
+    u from -U to +U in steps of ``u_step`` [V], p on ``n_p`` points from P_E to P_S.
+    ``characteristic`` (q_m(u, p) in kg/s) defaults to the bench's flow stage (its
+    measured map if it has one) at T_S.
+    """
+    from ..plant.drive import characteristic as plant_characteristic
+
+    lim = bench.valve.command_limit
+    if not 0 < u_step <= lim:
+        raise ParameterError(f"u_step = {u_step:g} V: allowed range (0, {lim:g}] V")
+    if n_p < DEGREE + 2:
+        raise ParameterError(f"n_p = {n_p}: at least {DEGREE + 2} pressures are needed")
+    q_m = characteristic or plant_characteristic(bench)
+    n_u = int(round(lim / u_step))
+    u = np.linspace(-lim, lim, 2 * n_u + 1)
+    p = np.linspace(bench.supply.exhaust_pressure, bench.supply.supply_pressure, n_p)
+    return CharacteristicData(u, p, q_m(u[:, None], p[None, :]))
+
+
+def _r2(y, fit):
+    ss_res = float(np.sum((y - fit) ** 2))
+    ss_tot = float(np.sum((y - np.mean(y)) ** 2))
+    return 1.0 - ss_res / ss_tot if ss_tot > 0 else 1.0
+
+
+def fit_control_model(data: CharacteristicData, *, p_low: float, p_high: float,
+                      u_limit: float) -> ControlModel:
+    """Least-squares fit of phi, psi+, psi- (degree 5) to a sampled characteristic.
+
+    phi is fitted to the leakage q_m(0, p); psi+ and psi- to the slopes
+    (q_m(u, p) - q_m(0, p)) / u of the positive and negative openings, which is what
+    Fig. 5 of the paper shows. Refuses (IdentificationError) a model whose psi+ or psi-
+    is not positive over the whole domain [p_low, p_high].
+    """
+    u, p, q = data.u, data.p, data.q
+    zero = np.flatnonzero(u == 0.0)
+    if zero.size != 1:
+        raise IdentificationError("the characteristic must be sampled at u = 0 V (leakage)")
+    s = (p - p_low) / (p_high - p_low)
+    leak = q[zero[0]]
+    phi = np.polyfit(s, leak, DEGREE)
+    r2 = {"phi": _r2(leak, np.polyval(phi, s))}
+    coefs = {}
+    for name, mask in (("psi+", u > 0), ("psi-", u < 0)):
+        if not mask.any():
+            raise IdentificationError(f"{name}: the characteristic has no sample with that sign of u")
+        slopes = (q[mask] - leak[None, :]) / u[mask][:, None]
+        ss = np.broadcast_to(s, slopes.shape).ravel()
+        c = np.polyfit(ss, slopes.ravel(), DEGREE)
+        coefs[name] = c
+        r2[name] = _r2(slopes.ravel(), np.polyval(c, ss))
+    fine = np.linspace(0.0, 1.0, 2001)
+    for name, c in coefs.items():
+        low = float(np.min(np.polyval(c, fine)))
+        if low <= 0.0:
+            at = p_low + (p_high - p_low) * fine[int(np.argmin(np.polyval(c, fine)))]
+            raise IdentificationError(
+                f"{name}(p) = {low:.3g} kg/(s V) at p = {at:.4g} Pa: must be > 0 over "
+                f"[{p_low:g}, {p_high:g}] Pa for the control laws to be defined")
+    return ControlModel(phi=phi, psi_pos=coefs["psi+"], psi_neg=coefs["psi-"], p_low=p_low,
+                        p_high=p_high, r2=r2, u_limit=u_limit)
+
+
+def identify(bench: Bench, **sampling) -> tuple[ControlModel, CharacteristicData]:
+    """Sample the bench's static characteristic and fit the control model to it."""
+    data = sample_characteristic(bench, **sampling)
+    model = fit_control_model(data, p_low=bench.supply.exhaust_pressure,
+                              p_high=bench.supply.supply_pressure,
+                              u_limit=bench.valve.command_limit)
+    return model, data
