@@ -63,6 +63,138 @@ def _cmd_simulate(args) -> int:
     return 0
 
 
+def _write_experiment(exp, out: Path) -> list[Path]:
+    from .plots import plot_experiment
+
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [exp.result.to_csv(out / "timeseries.csv"), exp.result.events_to_csv(out / "events.csv")]
+    metrics = {"scenario": exp.scenario.name, **exp.metrics,
+               "control_model_r2": exp.model.r2, "substeps": exp.scenario.substeps}
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n", encoding="utf-8")
+    paths.append(out / "metrics.json")
+    fig = plot_experiment(exp.result, title=f"{exp.scenario.name}: {exp.scenario.title}")
+    fig.savefig(out / "figure.png", dpi=100)
+    paths.append(out / "figure.png")
+    return paths
+
+
+def _cmd_run(args) -> int:
+    from .scenario import load_scenario, run_scenario
+
+    scn = load_scenario(args.scenario)
+    print(f"running {scn.name} ({scn.trajectory.end:g} s simulated)...", file=sys.stderr)
+    exp = run_scenario(scn)
+    paths = _write_experiment(exp, Path(args.out))
+    m = exp.metrics
+    print(f"{scn.name}: max dynamic error {1e3 * m['max_dynamic_error_m']:.3f} mm, mean static "
+          f"error {1e3 * m['mean_static_error_m']:.3f} mm, {len(m['slip_events'])} slip events "
+          f"in static phases; wrote {', '.join(str(p) for p in paths)}")
+    return 0
+
+
+def _paper_values(scn) -> dict:
+    from .units import parse_quantity
+
+    p = scn.paper
+    out = {}
+    if "max_dynamic_error" in p:
+        out["max_dynamic_error_m"] = parse_quantity("paper.max_dynamic_error", p["max_dynamic_error"], "m")
+    if "mean_static_error" in p:
+        out["mean_static_error_m"] = parse_quantity("paper.mean_static_error", p["mean_static_error"], "m")
+    if "slip_events" in p:
+        out["slip_events_t"] = [parse_quantity("paper.slip_events", x, "s") for x in p["slip_events"]]
+    return out
+
+
+def comparison_table(experiments) -> str:
+    """One side-by-side text table: for each scenario our value and the paper's."""
+    rows = [("max dynamic error [mm]", lambda m: f"{1e3 * m['max_dynamic_error_m']:.3f}",
+             lambda p: f"{1e3 * p['max_dynamic_error_m']:.2f}" if "max_dynamic_error_m" in p else "-"),
+            ("mean static error [mm]", lambda m: f"{1e3 * m['mean_static_error_m']:.3f}",
+             lambda p: f"{1e3 * p['mean_static_error_m']:.2f}" if "mean_static_error_m" in p else "-"),
+            ("slip events, static (plant)", lambda m: str(len(m["slip_events"])),
+             lambda p: str(len(p["slip_events_t"])) if "slip_events_t" in p else "-"),
+            ("slip events, detected", lambda m: str(len(m["slip_events_detected"])), lambda p: "-"),
+            ("last phase slips at [s]", lambda m: _last_phase_slips(m),
+             lambda p: ", ".join(f"{x:g}" for x in p.get("slip_events_t", [])) or "none"),
+            ("pressure drift [kPa/s]", lambda m: f"{m['pressure_drift_pa_per_s'] / 1e3:.2f}",
+             lambda p: "-"),
+            ("min stiction margin [N]", lambda m: f"{m['min_stiction_margin_n']:.1f}", lambda p: "-")]
+    header = ["metric"]
+    for e in experiments:
+        header += [f"{e.scenario.name}", "paper"]
+    table = [header]
+    for label, ours, theirs in rows:
+        line = [label]
+        for e in experiments:
+            line += [ours(e.metrics), theirs(_paper_values(e.scenario))]
+        table.append(line)
+    widths = [max(len(r[i]) for r in table) for i in range(len(header))]
+    lines = ["  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths)))
+             for r in table]
+    lines.insert(1, "-" * len(lines[0]))
+    return "\n".join(lines)
+
+
+def _last_phase_slips(m) -> str:
+    phases = m["static_phases"]
+    if not phases:
+        return "-"
+    last = phases[-1]
+    times = [s["t"] for s in m["slip_events"] if last["t_start"] <= s["t"] <= last["t_end"]]
+    if not times:
+        return "none"
+    shown = ", ".join(f"{x:.1f}" for x in times[:4])
+    return shown + (f", ... ({len(times)})" if len(times) > 4 else "")
+
+
+def _cmd_compare(args) -> int:
+    from .scenario import load_scenario, run_scenario
+
+    scenarios = [load_scenario(s) for s in args.scenarios]  # all refused before any runs
+    experiments = []
+    for i, scn in enumerate(scenarios, 1):
+        print(f"[{i}/{len(scenarios)}] running {scn.name} ({scn.trajectory.end:g} s simulated)",
+              file=sys.stderr)
+        exp = run_scenario(scn)
+        experiments.append(exp)
+        if args.out:
+            _write_experiment(exp, Path(args.out) / scn.name)
+    if args.json:
+        print(json.dumps([{"scenario": e.scenario.name, "metrics": e.metrics,
+                           "paper": _paper_values(e.scenario)} for e in experiments], indent=2))
+    else:
+        print(comparison_table(experiments))
+        if args.out:
+            print(f"wrote {args.out}/<scenario>/{{timeseries.csv, events.csv, metrics.json, figure.png}}")
+    return 0
+
+
+def _cmd_identify(args) -> int:
+    import dataclasses
+
+    from .control.model import identify
+    from .plots import plot_identification
+
+    bench = _bench(args.bench)
+    if args.map:
+        path = Path(args.map).resolve()
+        bench = dataclasses.replace(bench, flow=dataclasses.replace(bench.flow, map_file=str(path)))
+    model, data = identify(bench)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    result = {"degree": len(model.phi) - 1, "pressure_domain_pa": [model.p_low, model.p_high],
+              "variable": "s = (p - p_low) / (p_high - p_low)", "r2": model.r2,
+              "phi_kg_s": model.phi.tolist(), "psi_pos_kg_s_v": model.psi_pos.tolist(),
+              "psi_neg_kg_s_v": model.psi_neg.tolist()}
+    (out / "control_model.json").write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
+    plot_identification(model, data).savefig(out / "identification.png", dpi=100)
+    r2 = ", ".join(f"{k} {v:.4f}" for k, v in model.r2.items())
+    print(f"control model identified: R^2 {r2}; wrote {out / 'control_model.json'}, "
+          f"{out / 'identification.png'}")
+    return 0
+
+
 def _cmd_bench(args) -> int:
     bench = _bench(args.bench)
     text = bench.to_toml()
@@ -86,6 +218,20 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--sample-time", type=float, default=1e-3, help="Ts [s] (default 0.001)")
     sim.add_argument("--substeps", type=int, default=2, help="integration steps per sample (default 2)")
     sim.set_defaults(func=_cmd_simulate)
+    run = sub.add_parser("run", help="run a scenario: time series, metrics.json, figure")
+    run.add_argument("scenario", help="a scenario file, or a built-in name (paper-fig9, paper-fig10)")
+    run.add_argument("--out", default="out/run", help="output folder (default out/run)")
+    run.set_defaults(func=_cmd_run)
+    cmp_ = sub.add_parser("compare", help="run scenarios and print one table with the paper's values")
+    cmp_.add_argument("scenarios", nargs="+", help="scenario files or built-in names")
+    cmp_.add_argument("--json", action="store_true", help="print JSON instead of the table")
+    cmp_.add_argument("--out", help="also write each run to OUT/<scenario>/")
+    cmp_.set_defaults(func=_cmd_compare)
+    ident = sub.add_parser("identify", help="identify the control model (Fig. 5)")
+    ident.add_argument("--bench", help="bench parameter file (TOML); default: the built-in bench")
+    ident.add_argument("--map", help="measured flow map CSV (u_V,p_Pa,qm_kg_s)")
+    ident.add_argument("--out", default="out/identify", help="output folder (default out/identify)")
+    ident.set_defaults(func=_cmd_identify)
     b = sub.add_parser("bench", help="print (or write) a bench parameter file, validated")
     b.add_argument("--bench", help="bench file to validate and normalise; default: built-in")
     b.add_argument("--out", help="write to this file instead of printing")

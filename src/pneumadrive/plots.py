@@ -58,3 +58,90 @@ def plot_drive(result: Result, bench: Bench, *, title: str = "") -> Figure:
     if title:
         fig.suptitle(title)
     return fig
+
+
+def plot_experiment(result: Result, *, title: str = "") -> Figure:
+    """The panels of the paper's Fig. 9/10: position and desired position, position
+    error, p_P and p_N with their desired values (while regulated), u_P and u_N, the
+    friction force against the stiction band (Eq. 13), and the controller's mode."""
+    t = result.t
+    fig = Figure(figsize=(10, 13), layout="constrained")
+    axes = fig.subplots(7, 1, sharex=True)
+    ax = axes[0]
+    ax.plot(t, 1e3 * result["y_d"], color="0.4", lw=1.2, ls="--", label="$y_d$")
+    ax.plot(t, 1e3 * result["y"], color="C0", lw=1.0, label="$y$")
+    ax.set_ylabel("position [mm]")
+    ax.legend(loc="upper right", ncol=2, fontsize="small")
+    ax = axes[1]
+    ax.plot(t, 1e3 * (result["y"] - result["y_d"]), color="C0", lw=0.8)
+    ax.axhline(0.0, color="0.5", lw=0.6)
+    ax.set_ylabel("error [mm]")
+    regulated = result["ctrl_mode"] == 1
+    for ax, name in ((axes[2], "p_P"), (axes[3], "p_N")):
+        ax.plot(t, result[name] / 1e5, color="C0" if name == "p_P" else "C1", lw=0.9,
+                label=f"${name[0]}_{name[2]}$")
+        ref = np.where(regulated, result[f"{name}_d"], np.nan) / 1e5  # drawn where regulated
+        ax.plot(t, ref, color="k", lw=1.0, ls="--", label=f"${name[0]}_{name[2]}^d$ (held)")
+        ax.set_ylabel(f"${name[0]}_{name[2]}$ [bar]")
+        ax.legend(loc="upper right", ncol=2, fontsize="small")
+    ax = axes[4]
+    ax.plot(t, result["u_P"], lw=0.7, label="$u_P$")
+    ax.plot(t, result["u_N"], lw=0.7, label="$u_N$")
+    ax.set_ylabel("u [V]")
+    ax.legend(loc="upper right", ncol=2, fontsize="small")
+    ax = axes[5]
+    lo, hi = result.info["stiction_band"]
+    ax.axhspan(lo, hi, color="C2", alpha=0.15, label="stiction band (Eq. 13)")
+    ax.plot(t, result["F_a"], color="C3", lw=0.8, label="applied force $F_a$")
+    ax.plot(t, result["F_f"], color="k", lw=0.7, ls="--", label="dry friction $F_f$")
+    lim = 3 * max(abs(lo), abs(hi))
+    ax.set_ylim(max(np.min(result["F_a"]), -lim) - 10, min(np.max(result["F_a"]), lim) + 10)
+    ax.set_ylabel("force [N]")
+    ax.legend(loc="upper right", ncol=3, fontsize="small")
+    ax = axes[6]
+    ax.step(t, result["ctrl_mode"], where="post", color="C4", label="controller")
+    ax.step(t, 0.5 * result["mode"] - 1.6, where="post", color="C3", lw=0.8,
+            label="friction (stick at -1.6)")
+    ax.set_yticks([-2.1, -1.6, -1.1, 0, 1], ["slip -", "stick", "slip +", "position", "pressure"])
+    ax.set_ylim(-2.4, 1.4)
+    ax.legend(loc="upper right", ncol=2, fontsize="small")
+    ax.set_xlabel("t [s]")
+    for a in axes:
+        a.grid(True, lw=0.3)
+        for e in result.events_of("breakaway+", "breakaway-"):
+            if result["v_d"][min(int(round(e.t / result.sample_time)), t.size - 1)] == 0.0:
+                a.axvline(e.t, color="C3", lw=0.5, alpha=0.35)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def plot_identification(model, data) -> Figure:
+    """Like the paper's Fig. 5: leakage phi(p) and the gains psi+(p), psi-(p), measured
+    (points) and fitted (degree-5 polynomials, with R^2)."""
+    p = data.p
+    fine = np.linspace(model.p_low, model.p_high, 400)
+    zero = int(np.flatnonzero(data.u == 0.0)[0])
+    fig = Figure(figsize=(12, 4), layout="constrained")
+    axes = fig.subplots(1, 3)
+    ax = axes[0]
+    ax.plot(p / 1e5, 1e3 * data.q[zero], "o", ms=3, label="characteristic, u = 0")
+    ax.plot(fine / 1e5, 1e3 * model.leakage(fine), "-", label=f"fit, $R^2$ = {model.r2['phi']:.4f}")
+    ax.set_title(r"(a) leakage $\varphi(p)$")
+    ax.set_ylabel("[g/s]")
+    for ax, sign, key, label in ((axes[1], 1, "psi+", r"(b) $\psi(p, u > 0)$"),
+                                 (axes[2], -1, "psi-", r"(c) $\psi(p, u < 0)$")):
+        mask = data.u > 0 if sign > 0 else data.u < 0
+        slopes = (data.q[mask] - data.q[zero]) / data.u[mask][:, None]
+        for row in slopes:
+            ax.plot(p / 1e5, 1e3 * row, ".", ms=2, color="C0", alpha=0.5)
+        ax.plot(fine / 1e5, 1e3 * model.gain(fine, sign), "-", color="C1",
+                label=f"fit, $R^2$ = {model.r2[key]:.4f}")
+        ax.set_title(label)
+        ax.set_ylabel("[g/(s V)]")
+    for ax in axes:
+        ax.set_xlabel("p [bar]")
+        ax.grid(True, lw=0.3)
+        ax.legend(fontsize="small")
+    fig.suptitle("Control model identified from the static characteristic (degree 5)")
+    return fig

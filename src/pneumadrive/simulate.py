@@ -367,7 +367,8 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
     ev_t = np.zeros(max_events)
     ev_kind = np.zeros(max_events, dtype=np.int64)
     ev_count = np.zeros(1, dtype=np.int64)
-    info = {"substeps": substeps}
+    info = {"substeps": substeps, "sample_time": sample_time,
+            "stiction_band": (-bench.friction.static_force_neg, bench.friction.static_force_pos)}
     if not closed:
         if trajectory is not None:
             raise ParameterError("trajectory: only used with a controller (inputs has no step())")
