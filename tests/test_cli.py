@@ -73,3 +73,65 @@ def test_installed_console_script(tmp_path):
     proc = subprocess.run(cmd + ["simulate", "--bench", str(bad)], capture_output=True, text=True)
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0 and "load.size: unknown parameter" in proc.stderr
+
+
+def test_run_writes_series_metrics_and_figure(tmp_path, capsys):
+    import json
+    out = tmp_path / "fig10"
+    assert main(["run", "paper-fig10", "--out", str(out)]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    for key in ("max_dynamic_error_m", "mean_static_error_m", "slip_events",
+                "slip_events_detected", "pressure_drift_pa_per_s", "min_stiction_margin_n"):
+        assert key in metrics
+    assert metrics["slip_events"] == []
+    header = (out / "timeseries.csv").read_text().splitlines()[0]
+    assert "y_d [m]" in header and "ctrl_mode [1]" in header
+    assert (out / "figure.png").read_bytes()[:4] == b"\x89PNG"
+    assert "0 slip events" in capsys.readouterr().out
+
+
+def test_compare_prints_ours_beside_the_papers(capsys):
+    import json
+    assert main(["compare", "paper-fig9", "paper-fig10"]) == 0
+    captured = capsys.readouterr()
+    table = captured.out
+    assert "paper-fig9" in table and "paper-fig10" in table and "1.50" in table and "1.65" in table
+    assert "[1/2] running paper-fig9" in captured.err  # progress
+    assert main(["compare", "paper-fig10", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data[0]["scenario"] == "paper-fig10"
+    assert data[0]["paper"]["max_dynamic_error_m"] == pytest.approx(1.65e-3)
+
+
+def test_compare_refuses_a_bad_scenario_before_running_any(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "x"\n[controller]\nlaw = "fuzzy"\n[trajectory]\nstart = 0\nend = 1\n'
+                   'max_speed = 1\n')
+    assert main(["compare", "paper-fig9", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "controller.law = 'fuzzy': must be one of ('position', 'switching')" in err
+    assert "running" not in err
+    assert main(["run", "paper-fig11"]) == 2
+    assert "no such file, nor a built-in scenario" in capsys.readouterr().err
+
+
+def test_identify_from_the_bench_and_from_a_measured_map(tmp_path, capsys):
+    import json
+
+    import numpy as np
+
+    from pneumadrive import FlowMap, default_bench
+    from pneumadrive.plant.drive import characteristic
+    assert main(["identify", "--out", str(tmp_path / "a")]) == 0
+    a = json.loads((tmp_path / "a" / "control_model.json").read_text())
+    assert all(v > 0.96 for v in a["r2"].values())
+    assert (tmp_path / "a" / "identification.png").exists()
+    q = characteristic(default_bench())
+    u, p = np.linspace(-10, 10, 21), np.linspace(1e5, 7e5, 31)
+    FlowMap(u, p, q(u[:, None], p[None, :])).to_csv(tmp_path / "map.csv")
+    assert main(["identify", "--map", str(tmp_path / "map.csv"), "--out", str(tmp_path / "b")]) == 0
+    b = json.loads((tmp_path / "b" / "control_model.json").read_text())
+    assert b["r2"]["psi+"] > 0.96
+    (tmp_path / "broken.csv").write_text("u_V,p_Pa,qm_kg_s\n1,2\n")
+    assert main(["identify", "--map", str(tmp_path / "broken.csv"), "--out", str(tmp_path / "c")]) == 2
+    assert "broken.csv:2: expected 3 columns" in capsys.readouterr().err

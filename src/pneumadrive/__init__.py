@@ -1,12 +1,42 @@
-"""pneumadrive: an electropneumatic servo drive with true stick-slip."""
+"""pneumadrive: an electropneumatic servo drive with true stick-slip.
 
+The public API, by step of an experiment:
+
+- parameters: :class:`Bench`, :func:`default_bench`, :class:`FlowMap`
+- plant alone: :func:`simulate` (open loop), :class:`InitialState`, :func:`friction_rig`,
+  :func:`rest_pressures`
+- control model: :func:`identify`, :class:`ControlModel`
+- control laws: :class:`PositionTracking`, :class:`PositionGains`,
+  :class:`PressureRegulation`, :class:`SwitchingSupervisor`; the contract
+  :class:`Controller` with :class:`Measurement` and :class:`Reference`
+- trajectories: :class:`Trajectory`, :class:`Move`
+- experiments: :func:`load_scenario`, :func:`run_scenario`, :func:`compute_metrics`
+- results and figures: :class:`Result`, :class:`Event`, :func:`plot_drive`,
+  :func:`plot_experiment`, :func:`plot_identification`
+"""
+
+from .control.base import Controller, Measurement, Reference
+from .control.laws import PositionTracking, PressureRegulation, SwitchingSupervisor
+from .control.model import ControlModel, IdentificationError, identify
+from .control.position import PositionGains
 from .errors import ParameterError, SimulationError
+from .metrics import MetricOptions, compute_metrics
 from .params import Bench, default_bench
+from .plant.equilibrium import rest_pressures
+from .plant.flow import FlowMap
+from .plant.rig import friction_rig
+from .plots import plot_drive, plot_experiment, plot_identification
 from .result import Event, Result
+from .scenario import Scenario, load_scenario, run_scenario
 from .simulate import InitialState, simulate
+from .trajectory import Move, Trajectory
 
 __all__ = [
-    "Bench", "default_bench", "Event", "InitialState", "ParameterError", "Result",
-    "SimulationError", "simulate",
+    "Bench", "ControlModel", "Controller", "Event", "FlowMap", "IdentificationError",
+    "InitialState", "Measurement", "MetricOptions", "Move", "ParameterError", "PositionGains",
+    "PositionTracking", "PressureRegulation", "Reference", "Result", "Scenario",
+    "SimulationError", "SwitchingSupervisor", "Trajectory", "compute_metrics", "default_bench",
+    "friction_rig", "identify", "load_scenario", "plot_drive", "plot_experiment",
+    "plot_identification", "rest_pressures", "run_scenario", "simulate",
 ]
 __version__ = "0.1.0"

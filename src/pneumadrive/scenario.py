@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
-from .control.laws import PositionTracking, PressureRegulation, SwitchingSupervisor
+from .control.laws import PositionTracking, SwitchingSupervisor
 from .control.model import ControlModel, identify
 from .control.position import PositionGains
 from .errors import ParameterError
@@ -107,7 +107,7 @@ def _parse(data: dict, base: Path, stem: str) -> Scenario:
         raise ParameterError("[trajectory]: missing table")
     traj = Trajectory.from_dict(data["trajectory"], half_stroke=bench.cylinder.stroke / 2)
     ctrl = _table(data, "controller", {"law", "k_y", "k_v", "k_a", "poles", "k_p", "k_n",
-                                       "eps1", "eps2"}, "")
+                                       "eps1", "eps2", "eps_back"}, "")
     if ctrl.get("law") not in LAWS:
         raise ParameterError(f"controller.law = {ctrl.get('law')!r}: must be one of {LAWS}")
     sim = _table(data, "simulation", {"sample_time", "substeps"}, "")
@@ -169,7 +169,9 @@ def build_controller(scn: Scenario, model: ControlModel):
         k_p=parse_quantity("controller.k_p", c.get("k_p", 300.0), "1/s"),
         k_n=parse_quantity("controller.k_n", c.get("k_n", 300.0), "1/s"),
         eps1=parse_quantity("controller.eps1", c.get("eps1", 0.3e-3), "m"),
-        eps2=parse_quantity("controller.eps2", c.get("eps2", 3e-3), "m/s"))
+        eps2=parse_quantity("controller.eps2", c.get("eps2", 3e-3), "m/s"),
+        eps_back=(parse_quantity("controller.eps_back", c["eps_back"], "m")
+                  if "eps_back" in c else None))
 
 
 @dataclass(frozen=True)
@@ -189,7 +191,3 @@ def run_scenario(scn: Scenario, *, compiled: bool = True) -> Experiment:
                       sample_time=scn.sample_time, substeps=scn.substeps, initial=scn.initial,
                       compiled=compiled)
     return Experiment(scn, model, result, compute_metrics(result, scn.metrics))
-
-
-__all__ = ["PressureRegulation", "Scenario", "Experiment", "load_scenario", "run_scenario",
-           "build_controller", "builtin_scenarios"]

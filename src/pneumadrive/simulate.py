@@ -247,11 +247,13 @@ def initial_vector(bench: Bench, initial: InitialState, *, position: float = 0.0
     su = bench.supply
     if initial.position is None:
         initial = dataclasses.replace(initial, position=position)
-    if not -half <= initial.position <= half:
-        raise ParameterError(f"initial.position = {initial.position:g} m: outside the stroke "
+    if (isinstance(initial.position, bool) or not isinstance(initial.position, (int, float))
+            or not -half <= initial.position <= half):
+        raise ParameterError(f"initial.position = {initial.position!r} m: outside the stroke "
                              f"[{-half:g}, {half:g}] m")
-    if not np.isfinite(initial.velocity) or abs(initial.velocity) > 100.0:
-        raise ParameterError(f"initial.velocity = {initial.velocity:g} m/s: allowed range "
+    if (isinstance(initial.velocity, bool) or not isinstance(initial.velocity, (int, float))
+            or not np.isfinite(initial.velocity) or abs(initial.velocity) > 100.0):
+        raise ParameterError(f"initial.velocity = {initial.velocity!r} m/s: allowed range "
                              "[-100, 100] m/s")
     p_rest = None
     pressures = []

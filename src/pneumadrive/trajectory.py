@@ -76,8 +76,9 @@ class Trajectory:
 
     def evaluate(self, t) -> np.ndarray:
         """(y_d, v_d, a_d, j_d) at times t [s]: an array of shape (4,) + t.shape."""
-        t = np.asarray(t, float)
-        out = np.zeros((4,) + t.shape)
+        shape = np.shape(t)
+        t = np.asarray(t, float).ravel()
+        out = np.zeros((4, t.size))
         out[0] = self.start_position
         y0 = self.start_position
         for m in self.moves:
@@ -92,7 +93,7 @@ class Trajectory:
             out[3][inside] = d / m.duration**3 * tau * (840 - 5040 * tau + 8400 * tau**2
                                                         - 4200 * tau**3)
             y0 = m.target
-        return out
+        return out.reshape((4,) + shape)
 
     def static_phases(self) -> list[tuple[float, float, float]]:
         """The static phases as (t_start, t_end, y) [s, s, m]."""

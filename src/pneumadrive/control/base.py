@@ -54,8 +54,8 @@ class Controller(Protocol):
 
 # --- the packed vector of the built-in laws -------------------------------------------
 (KRT, AREA_P, AREA_N, VDEAD_P, VDEAD_N, HALF_STROKE, MASS, VISCOUS, F_EXT, U_LIMIT, GAS_RT,
- K_Y, K_V, K_A, K_P, K_N, EPS_1, EPS_2, LAW, SUPERVISED, P_LOW, P_HIGH) = range(22)
-PHI = 22
+ K_Y, K_V, K_A, K_P, K_N, EPS_1, EPS_2, EPS_BACK, LAW, SUPERVISED, P_LOW, P_HIGH) = range(23)
+PHI = 23
 PSI_POS = PHI + DEGREE + 1
 PSI_NEG = PSI_POS + DEGREE + 1
 NC = PSI_NEG + DEGREE + 1

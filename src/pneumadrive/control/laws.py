@@ -11,7 +11,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..params import Bench
-from .base import (EPS_1, EPS_2, K_A, K_N, K_P, K_V, K_Y, LAW, LAW_LINEARISING, LAW_NONE,
+from .base import (EPS_1, EPS_2, EPS_BACK, K_A, K_N, K_P, K_V, K_Y, LAW, LAW_LINEARISING, LAW_NONE,
                    MODE_POSITION, MODE_PRESSURE, SUPERVISED, Measurement, Reference,
                    pack_model)
 from .model import ControlModel
@@ -82,15 +82,24 @@ class PressureRegulation(_BuiltinLaw):
 
 class SwitchingSupervisor(_BuiltinLaw):
     """The paper's switching law: position tracking while moving, pressure regulation of
-    the pressures captured at the stop while static (section 3.2)."""
+    the pressures captured at the stop while static (section 3.2).
+
+    eps1 [m], eps2 [m/s]: the switching thresholds; eps_back [m] (default 10 eps1): the
+    drift from y_stop at which a held carriage goes back to position control (an
+    addition to the paper, see :mod:`pneumadrive.control.switching`).
+    """
 
     name = "switching"
 
     def __init__(self, position: PositionTracking, *, k_p: float = 300.0, k_n: float = 300.0,
-                 eps1: float = 0.3e-3, eps2: float = 3e-3):
+                 eps1: float = 0.3e-3, eps2: float = 3e-3, eps_back: float | None = None):
         C = position.compiled()[0].copy()
         C[SUPERVISED] = 1.0
         C[K_P], C[K_N] = _positive("k_P", k_p), _positive("k_N", k_n)
         C[EPS_1], C[EPS_2] = _positive("eps1", eps1), _positive("eps2", eps2)
+        eps_back = 10.0 * eps1 if eps_back is None else eps_back
+        if not (np.isfinite(eps_back) and eps_back > eps1):
+            raise ParameterError(f"controller.eps_back = {eps_back!r} m: must be > eps1 = {eps1:g} m")
+        C[EPS_BACK] = eps_back
         self.position = position
         super().__init__(C, np.array([MODE_POSITION, 0.0, 0.0]))
