@@ -8,16 +8,20 @@ from pneumadrive.control.base import Measurement, Reference
 from pneumadrive.control.model import identify
 from pneumadrive.metrics import compute_metrics, detect_slips
 from pneumadrive.scenario import build_controller, load_scenario, run_scenario
+from pneumadrive.sensing.sensors import SensorChain
+
+
+IDEAL = SensorChain.ideal_sensors()
 
 
 @pytest.fixture(scope="module")
 def fig9():
-    return run_scenario(load_scenario("paper-fig9"))
+    return run_scenario(load_scenario("paper-fig9").with_sensors(IDEAL))
 
 
 @pytest.fixture(scope="module")
 def fig10():
-    return run_scenario(load_scenario("paper-fig10"))
+    return run_scenario(load_scenario("paper-fig10").with_sensors(IDEAL))
 
 
 def _last_phase(result):
@@ -118,7 +122,7 @@ def test_a_python_controller_runs_on_the_generic_path_and_matches_the_compiled_l
 
 
 def test_without_stiction_position_control_has_no_slip_events():
-    scn = load_scenario("paper-fig9")
+    scn = load_scenario("paper-fig9").with_sensors(IDEAL)
     b = scn.bench.replace(**{"friction.static_force_pos": 70.0, "friction.static_force_neg": 70.0})
     m = run_scenario(scn.with_bench(b)).metrics
     assert m["slip_events"] == []
@@ -126,7 +130,7 @@ def test_without_stiction_position_control_has_no_slip_events():
 
 @pytest.mark.parametrize("fs,fc", [(90.0, 70.0), (126.0, 70.0), (200.0, 70.0), (300.0, 150.0)])
 def test_switching_stays_free_of_slips_over_friction_and_thresholds(fs, fc):
-    scn = load_scenario("paper-fig10")
+    scn = load_scenario("paper-fig10").with_sensors(IDEAL)
     b = scn.bench.replace(**{"friction.static_force_pos": fs, "friction.static_force_neg": fs,
                              "friction.coulomb_force_pos": fc, "friction.coulomb_force_neg": fc})
     for eps1 in (0.3e-3, 1e-3):
@@ -140,7 +144,7 @@ def test_a_threshold_below_the_stick_error_never_switches():
     """eps1 = 0.1 mm is below the position loop's stick error (~0.13 mm): the supervisor
     cannot switch, and the stick-slip of position control remains (the paper's trade-off
     between static accuracy and stick-slip)."""
-    scn = load_scenario("paper-fig10").with_controller(eps1=0.1e-3, eps2=1e-3)
+    scn = load_scenario("paper-fig10").with_sensors(IDEAL).with_controller(eps1=0.1e-3, eps2=1e-3)
     m = run_scenario(scn).metrics
     assert len(m["slip_events"]) >= 2
 

@@ -81,15 +81,73 @@ def _write_experiment(exp, out: Path) -> list[Path]:
 def _cmd_run(args) -> int:
     from .scenario import load_scenario, run_scenario
 
-    scn = load_scenario(args.scenario)
+    scn = _with_sensors(load_scenario(args.scenario), args.sensors)
+    if args.seeds < 1:
+        raise ParameterError(f"--seeds = {args.seeds}: must be >= 1")
     print(f"running {scn.name} ({scn.trajectory.end:g} s simulated)...", file=sys.stderr)
     exp = run_scenario(scn)
     paths = _write_experiment(exp, Path(args.out))
     m = exp.metrics
     print(f"{scn.name}: max dynamic error {1e3 * m['max_dynamic_error_m']:.3f} mm, mean static "
           f"error {1e3 * m['mean_static_error_m']:.3f} mm, {len(m['slip_events'])} slip events "
-          f"in static phases; wrote {', '.join(str(p) for p in paths)}")
+          f"in static phases ({len(m['slip_events_after_switch'])} after a switch); "
+          f"wrote {', '.join(str(p) for p in paths)}")
+    if args.seeds > 1:
+        if scn.sensors.ideal:
+            raise ParameterError("--seeds: the scenario's sensors are ideal (no noise to seed)")
+        runs = [m]
+        for i in range(1, args.seeds):
+            seed = scn.sensors.seed + i
+            print(f"[{i + 1}/{args.seeds}] seed {seed}", file=sys.stderr)
+            runs.append(run_scenario(scn.with_sensors(scn.sensors.with_seed(seed))).metrics)
+        spread = seed_spread(runs)
+        (Path(args.out) / "seeds.json").write_text(json.dumps(
+            {"seeds": [scn.sensors.seed + i for i in range(args.seeds)], "spread": spread},
+            indent=2) + "\n", encoding="utf-8")
+        print(spread_table(spread, args.seeds))
     return 0
+
+
+SPREAD_KEYS = (("max_dynamic_error_m", 1e3, "max dynamic error [mm]"),
+               ("mean_static_error_m", 1e3, "mean static error [mm]"),
+               ("slip_events", 1.0, "slip events, static"),
+               ("slip_events_after_switch", 1.0, "slip events after switch"),
+               ("slip_events_detected", 1.0, "slip events, detected"),
+               ("pressure_drift_pa_per_s", 1e-3, "pressure drift [kPa/s]"),
+               ("min_stiction_margin_n", 1.0, "min stiction margin [N]"))
+
+
+def seed_spread(runs: list[dict]) -> dict:
+    """Mean, standard deviation, min and max of each metric over runs (lists count)."""
+    out = {}
+    for key, _, _ in SPREAD_KEYS:
+        values = [len(r[key]) if isinstance(r[key], list) else r[key] for r in runs]
+        arr = [float(v) for v in values if v is not None]
+        if arr:
+            mean = sum(arr) / len(arr)
+            std = (sum((v - mean) ** 2 for v in arr) / max(len(arr) - 1, 1)) ** 0.5
+            out[key] = {"mean": mean, "std": std, "min": min(arr), "max": max(arr)}
+    return out
+
+
+def spread_table(spread: dict, n: int) -> str:
+    lines = [f"over {n} seeds: {'metric':<26} {'mean':>9} {'std':>9} {'min':>9} {'max':>9}"]
+    for key, scale, label in SPREAD_KEYS:
+        if key in spread:
+            s = spread[key]
+            lines.append(f"{'':14}{label:<26} " + " ".join(
+                f"{scale * s[k]:>9.3f}" for k in ("mean", "std", "min", "max")))
+    return "\n".join(lines)
+
+
+def _with_sensors(scn, choice: str):
+    from .sensing.sensors import SensorChain
+
+    if choice == "scenario":
+        return scn
+    if choice == "ideal":
+        return scn.with_sensors(SensorChain.ideal_sensors())
+    return scn.with_sensors(scn.sensors if not scn.sensors.ideal else SensorChain())
 
 
 def _paper_values(scn) -> dict:
@@ -114,6 +172,8 @@ def comparison_table(experiments) -> str:
              lambda p: f"{1e3 * p['mean_static_error_m']:.2f}" if "mean_static_error_m" in p else "-"),
             ("slip events, static (plant)", lambda m: str(len(m["slip_events"])),
              lambda p: str(len(p["slip_events_t"])) if "slip_events_t" in p else "-"),
+            ("  after the switch", lambda m: str(len(m["slip_events_after_switch"])),
+             lambda p: "-"),
             ("slip events, detected", lambda m: str(len(m["slip_events_detected"])), lambda p: "-"),
             ("last phase slips at [s]", lambda m: _last_phase_slips(m),
              lambda p: ", ".join(f"{x:g}" for x in p.get("slip_events_t", [])) or "none"),
@@ -122,7 +182,8 @@ def comparison_table(experiments) -> str:
             ("min stiction margin [N]", lambda m: f"{m['min_stiction_margin_n']:.1f}", lambda p: "-")]
     header = ["metric"]
     for e in experiments:
-        header += [f"{e.scenario.name}", "paper"]
+        header += [f"{e.scenario.name} ({e.result.info.get('sensors', 'ideal').split(' ')[0]})",
+                   "paper"]
     table = [header]
     for label, ours, theirs in rows:
         line = [label]
@@ -151,7 +212,9 @@ def _last_phase_slips(m) -> str:
 def _cmd_compare(args) -> int:
     from .scenario import load_scenario, run_scenario
 
-    scenarios = [load_scenario(s) for s in args.scenarios]  # all refused before any runs
+    loaded = [load_scenario(s) for s in args.scenarios]  # all refused before any runs
+    choices = ("ideal", "bench") if args.sensors == "both" else (args.sensors,)
+    scenarios = [_with_sensors(s, c) for s in loaded for c in choices]
     experiments = []
     for i, scn in enumerate(scenarios, 1):
         print(f"[{i}/{len(scenarios)}] running {scn.name} ({scn.trajectory.end:g} s simulated)",
@@ -159,7 +222,8 @@ def _cmd_compare(args) -> int:
         exp = run_scenario(scn)
         experiments.append(exp)
         if args.out:
-            _write_experiment(exp, Path(args.out) / scn.name)
+            tag = "" if len(choices) == 1 else ("-ideal" if scn.sensors.ideal else "-bench")
+            _write_experiment(exp, Path(args.out) / f"{scn.name}{tag}")
     if args.json:
         print(json.dumps([{"scenario": e.scenario.name, "metrics": e.metrics,
                            "paper": _paper_values(e.scenario)} for e in experiments], indent=2))
@@ -221,11 +285,18 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a scenario: time series, metrics.json, figure")
     run.add_argument("scenario", help="a scenario file, or a built-in name (paper-fig9, paper-fig10)")
     run.add_argument("--out", default="out/run", help="output folder (default out/run)")
+    run.add_argument("--sensors", choices=("scenario", "ideal", "bench"), default="scenario",
+                     help="measurement chain: the scenario's (default), ideal, or the bench's")
+    run.add_argument("--seeds", type=int, default=1,
+                     help="run N noise seeds and report the metrics' spread (seeds.json)")
     run.set_defaults(func=_cmd_run)
     cmp_ = sub.add_parser("compare", help="run scenarios and print one table with the paper's values")
     cmp_.add_argument("scenarios", nargs="+", help="scenario files or built-in names")
     cmp_.add_argument("--json", action="store_true", help="print JSON instead of the table")
     cmp_.add_argument("--out", help="also write each run to OUT/<scenario>/")
+    cmp_.add_argument("--sensors", choices=("scenario", "ideal", "bench", "both"),
+                      default="scenario", help="measurement chain; 'both' puts ideal and "
+                      "bench results side by side")
     cmp_.set_defaults(func=_cmd_compare)
     ident = sub.add_parser("identify", help="identify the control model (Fig. 5)")
     ident.add_argument("--bench", help="bench parameter file (TOML); default: the built-in bench")

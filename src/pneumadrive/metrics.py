@@ -17,16 +17,19 @@ from .result import Result
 
 @dataclass(frozen=True)
 class MetricOptions:
-    """settling_time [s] before static-phase statistics; a detected slip is a measured
-    speed above detect_speed [m/s] after at least detect_still [s] below it."""
+    """settling_time [s] before static-phase statistics. A detected slip is a measured
+    speed, averaged over detect_window [s], above detect_speed [m/s] after at least
+    detect_still [s] below it. Pressures are averaged over smoothing [s] for the drift."""
 
     settling_time: float = 0.5
-    detect_speed: float = 2e-3
+    detect_speed: float = 3e-3
     detect_still: float = 0.05
-    smoothing: float = 0.05
+    detect_window: float = 0.01
+    smoothing: float = 0.2
 
     def __post_init__(self) -> None:
-        for name in ("settling_time", "detect_speed", "detect_still", "smoothing"):
+        for name in ("settling_time", "detect_speed", "detect_still", "detect_window",
+                     "smoothing"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise ParameterError(f"metrics.{name} = {v!r}: must be >= 0")
@@ -51,9 +54,18 @@ def _smooth(x: np.ndarray, n: int) -> np.ndarray:
 
 
 def detect_slips(t: np.ndarray, v: np.ndarray, i0: int, i1: int, speed: float,
-                 still_samples: int) -> list[float]:
-    """Times where |v| rises above ``speed`` after ``still_samples`` samples below it."""
-    fast = np.abs(v[i0:i1]) > speed
+                 still_samples: int, window: int = 1) -> list[float]:
+    """Times where |v|, averaged over ``window`` samples (trailing), rises above ``speed``
+    after ``still_samples`` samples below it: a velocity burst after a standstill, as
+    found in measured signals."""
+    seg = np.abs(v[i0:i1])
+    if window > 1:
+        c = np.cumsum(np.concatenate([[0.0], v[i0:i1]]))
+        avg = np.empty(seg.size)
+        avg[window - 1:] = (c[window:] - c[:-window]) / window
+        avg[:window - 1] = c[1:window] / np.arange(1, window)
+        seg = np.abs(avg)
+    fast = seg > speed
     out = []
     run = 0
     for j, f in enumerate(fast):
@@ -66,12 +78,16 @@ def detect_slips(t: np.ndarray, v: np.ndarray, i0: int, i1: int, speed: float,
 def compute_metrics(result: Result, options: MetricOptions | None = None) -> dict:
     """The metrics of a closed-loop Result as a JSON-ready dict (SI units in the keys).
 
-    Keys: max_dynamic_error_m, mean_static_error_m, slip_events (from the plant's
-    friction mode), slip_events_detected (from the measured velocity only),
+    Keys: max_dynamic_error_m, mean_static_error_m, slip_events (breakaways in static
+    phases, from the plant's friction mode), slip_events_after_switch (those while the
+    switching law held the pressures), slip_events_detected (from the measured
+    velocity only),
     pressure_drift_pa_per_s (worst static phase and chamber: total variation of the
     pressure, smoothed over ``smoothing`` s, per second), pressure_slope_pa_per_s (worst
     linear-fit slope), min_stiction_margin_n (Eq. 13: distance of F_a to the nearest
-    edge of the stiction band over static phases; negative means outside).
+    edge of the stiction band over static phases; negative means outside). The errors
+    use the true position; with a measurement chain, ``*_measured`` keys give the errors
+    of the measured position, which is what a bench (and the paper) reports.
     """
     opt = options or MetricOptions()
     for name in ("y_d", "v_d"):
@@ -87,14 +103,18 @@ def compute_metrics(result: Result, options: MetricOptions | None = None) -> dic
     static_err, drift, slope, margin = [], 0.0, 0.0, np.inf
     slips, detected, per_phase = [], [], []
     breakaways = [e for e in result.events if e.kind in ("breakaway+", "breakaway-")]
+    # the supervisor's pressure regulation (ctrl_mode 1) holds the pressures
+    held = result.signals.get("ctrl_mode", np.zeros(t.size)) == 1
     smooth_n = max(1, int(round(opt.smoothing / ts)))
     for i0, i1 in phases:
         t0, t1 = t[i0], t[i1 - 1]
-        phase_slips = [{"t": round(e.t, 6), "direction": e.kind[-1]} for e in breakaways
-                       if t0 <= e.t < t1]
+        phase_slips = [{"t": round(e.t, 6), "direction": e.kind[-1],
+                        "after_switch": bool(held[min(int(e.t / ts), held.size - 1)])}
+                       for e in breakaways if t0 <= e.t < t1]
         slips += phase_slips
         found = detect_slips(t, v_meas, i0, i1, opt.detect_speed,
-                             int(round(opt.detect_still / ts)))
+                             int(round(opt.detect_still / ts)),
+                             max(1, int(round(opt.detect_window / ts))))
         detected += [{"t": round(x, 6)} for x in found]
         j0 = min(i0 + settle, i1)
         entry = {"t_start": round(float(t0), 6), "t_end": round(float(t[i1 - 1]), 6),
@@ -112,10 +132,11 @@ def compute_metrics(result: Result, options: MetricOptions | None = None) -> dic
         f_a = result["F_a"][i0:i1]
         margin = min(margin, float(np.min(np.minimum(hi - f_a, f_a - lo))))
         per_phase.append(entry)
-    return {
+    out = {
         "max_dynamic_error_m": float(np.max(np.abs(err[moving]))) if moving.any() else 0.0,
         "mean_static_error_m": float(np.mean(np.concatenate(static_err))) if static_err else 0.0,
         "slip_events": slips,
+        "slip_events_after_switch": [s for s in slips if s["after_switch"]],
         "slip_events_detected": detected,
         "pressure_drift_pa_per_s": drift,
         "pressure_slope_pa_per_s": slope,
@@ -123,3 +144,11 @@ def compute_metrics(result: Result, options: MetricOptions | None = None) -> dic
         "static_phases": per_phase,
         "settling_time_s": opt.settling_time,
     }
+    if "y_meas" in result.signals:
+        err_m = result["y_meas"] - result["y_d"]
+        out["max_dynamic_error_measured_m"] = (float(np.max(np.abs(err_m[moving])))
+                                               if moving.any() else 0.0)
+        parts = [np.abs(err_m[min(i0 + settle, i1):i1]) for i0, i1 in phases]
+        parts = [p for p in parts if p.size]
+        out["mean_static_error_measured_m"] = float(np.mean(np.concatenate(parts))) if parts else 0.0
+    return out

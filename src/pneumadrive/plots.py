@@ -73,9 +73,13 @@ def plot_experiment(result: Result, *, title: str = "") -> Figure:
     ax.set_ylabel("position [mm]")
     ax.legend(loc="upper right", ncol=2, fontsize="small")
     ax = axes[1]
-    ax.plot(t, 1e3 * (result["y"] - result["y_d"]), color="C0", lw=0.8)
+    if "y_meas" in result.signals and result.info.get("sensors", "ideal") != "ideal":
+        ax.plot(t, 1e3 * (result["y_meas"] - result["y_d"]), color="0.6", lw=0.5,
+                label="measured $y_m - y_d$")
+    ax.plot(t, 1e3 * (result["y"] - result["y_d"]), color="C0", lw=0.8, label="true $y - y_d$")
     ax.axhline(0.0, color="0.5", lw=0.6)
     ax.set_ylabel("error [mm]")
+    ax.legend(loc="upper right", ncol=2, fontsize="small")
     regulated = result["ctrl_mode"] == 1
     for ax, name in ((axes[2], "p_P"), (axes[3], "p_N")):
         ax.plot(t, result[name] / 1e5, color="C0" if name == "p_P" else "C1", lw=0.9,

@@ -2,9 +2,10 @@
 
 A scenario is a file or the name of one shipped with the package (``paper-fig9``,
 ``paper-fig10``). Its tables: ``[controller]`` (law and gains), ``[trajectory]``,
-optional ``[simulation]``, ``[identification]``, ``[metrics]``, ``[initial]`` and
-``[paper]`` (the values the paper reports, for comparison); ``bench`` names a bench file
-(relative to the scenario) or ``"default"``.
+optional ``[sensors]`` (``chain = "bench"`` or ``"ideal"``, and the chain's parameters),
+``[simulation]``, ``[identification]``, ``[metrics]``, ``[initial]`` and ``[paper]``
+(the values the paper reports, for comparison); ``bench`` names a bench file (relative
+to the scenario) or ``"default"``.
 """
 
 from __future__ import annotations
@@ -21,13 +22,15 @@ from .errors import ParameterError
 from .metrics import MetricOptions, compute_metrics
 from .params import Bench, default_bench
 from .result import Result
+from .sensing.sensors import SensorChain
 from .simulate import DEFAULT_SUBSTEPS, InitialState, simulate
 from .trajectory import Trajectory
 from .units import parse_quantity
 
 LAWS = ("position", "switching")
 _TOP = {"name", "title", "description", "bench", "controller", "trajectory", "simulation",
-        "identification", "metrics", "initial", "paper"}
+        "identification", "metrics", "initial", "paper", "sensors"}
+CHAINS = ("bench", "ideal")
 
 
 def builtin_scenarios() -> list[str]:
@@ -49,6 +52,7 @@ class Scenario:
     metrics: MetricOptions = field(default_factory=MetricOptions)
     initial: InitialState = field(default_factory=InitialState)
     paper: dict = field(default_factory=dict)
+    sensors: SensorChain = field(default_factory=SensorChain.ideal_sensors)
 
     def with_bench(self, bench: Bench) -> "Scenario":
         import dataclasses
@@ -59,6 +63,11 @@ class Scenario:
         import dataclasses
 
         return dataclasses.replace(self, controller={**self.controller, **changes})
+
+    def with_sensors(self, sensors: SensorChain) -> "Scenario":
+        import dataclasses
+
+        return dataclasses.replace(self, sensors=sensors)
 
 
 def _table(data: dict, key: str, allowed: set[str], where: str) -> dict:
@@ -116,6 +125,7 @@ def _parse(data: dict, base: Path, stem: str) -> Scenario:
     ini = _table(data, "initial", {"position", "pressure_p", "pressure_n"}, "")
     paper = _table(data, "paper", {"max_dynamic_error", "mean_static_error", "slip_events",
                                    "figure"}, "")
+    sensors = _sensors(data.get("sensors", {"chain": "ideal"}))
     substeps = sim.get("substeps", DEFAULT_SUBSTEPS)
     if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
         raise ParameterError(f"simulation.substeps = {substeps!r}: expected an integer >= 1")
@@ -145,7 +155,25 @@ def _parse(data: dict, base: Path, stem: str) -> Scenario:
                         if "pressure_n" in ini else None),
         ),
         paper=dict(paper),
+        sensors=sensors,
     )
+
+
+def _sensors(table) -> SensorChain:
+    if not isinstance(table, dict):
+        raise ParameterError("[sensors]: expected a table")
+    table = dict(table)
+    chain = table.pop("chain", "bench")
+    if chain not in CHAINS:
+        raise ParameterError(f"sensors.chain = {chain!r}: must be one of {CHAINS}")
+    if "ideal" in table:
+        raise ParameterError("sensors.ideal: use chain = \"ideal\" or \"bench\"")
+    if chain == "ideal":
+        if set(table) - {"seed"}:
+            raise ParameterError(f"sensors.{sorted(set(table) - {'seed'})[0]}: not used with "
+                                 "chain = \"ideal\"")
+        return SensorChain.ideal_sensors()
+    return SensorChain.from_dict(table)
 
 
 def build_controller(scn: Scenario, model: ControlModel):
@@ -189,5 +217,5 @@ def run_scenario(scn: Scenario, *, compiled: bool = True) -> Experiment:
     controller = build_controller(scn, model)
     result = simulate(scn.bench, controller, trajectory=scn.trajectory,
                       sample_time=scn.sample_time, substeps=scn.substeps, initial=scn.initial,
-                      compiled=compiled)
+                      sensors=scn.sensors, compiled=compiled)
     return Experiment(scn, model, result, compute_metrics(result, scn.metrics))

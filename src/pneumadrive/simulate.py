@@ -26,8 +26,11 @@ from .plant.drive import (MAX_EVENTS_PER_STEP, advance, applied_force, chamber_t
 from .plant.equilibrium import rest_pressures
 from .plant.friction import mode_at_rest
 from .plant.layout import (EVENT_BUFFER_FULL, EVENT_NAMES, NON_FINITE, NON_POSITIVE_PRESSURE,
-                           MASS, NX, OK, PN, PP, TOO_MANY_EVENTS, U_MAX, V, VISCOUS, XN, XP, Y)
+                           MASS, NX, OK, PN, PP, TH_N, TH_P, TOO_MANY_EVENTS, U_MAX, V, VISCOUS,
+                           XN, XP, Y)
 from .result import Event, Result
+from .sensing.sensors import (NM, SensorChain, measure, noise_table, pack_sensors,
+                              start_velocity_stage, velocity_stage)
 from .trajectory import Trajectory
 
 DEFAULT_SAMPLE_TIME = 1e-3
@@ -43,7 +46,8 @@ SIGNALS = (
 # closed loop: the reference and the controller's own signals
 CONTROL_SIGNALS = (
     ("y_d", "m"), ("v_d", "m/s"), ("a_d", "m/s^2"), ("ctrl_mode", "1"), ("p_P_d", "Pa"),
-    ("p_N_d", "Pa"),
+    ("p_N_d", "Pa"), ("y_meas", "m"), ("v_meas", "m/s"), ("a_meas", "m/s^2"),
+    ("p_P_meas", "Pa"), ("p_N_meas", "Pa"),
 )
 _STATUS = {
     NON_FINITE: "the state became non-finite (NaN or inf)",
@@ -71,9 +75,9 @@ class InitialState:
     temperature_n: float | None = None  # [K]
 
 
-@kernel
+@kernel(inline=True)
 def _record(out, k, x, modes, acc, u_p, u_n, P):
-    t_p, t_n = chamber_temperatures(x[PP], x[PN], P)
+    t_p, t_n = chamber_temperatures(x, P)
     out[0, k] = x[Y]
     out[1, k] = x[V]
     out[2, k] = acc
@@ -90,7 +94,7 @@ def _record(out, k, x, modes, acc, u_p, u_n, P):
     out[13, k] = modes[0]
 
 
-@kernel
+@kernel(inline=True)
 def _acceleration(x, modes, P):
     """The carriage's acceleration [m/s^2] (exactly 0 while stuck), as in rates()."""
     if modes[0] == 0:
@@ -98,7 +102,7 @@ def _acceleration(x, modes, P):
     return (applied_force(x, P) - P[VISCOUS] * x[V] - dry_friction(x, modes[0], P)) / P[MASS]
 
 
-@kernel
+@kernel(inline=True)
 def _healthy(x):
     for i in range(NX):
         if not np.isfinite(x[i]):
@@ -110,14 +114,15 @@ def _healthy(x):
 
 @kernel
 def _as_tuple(a):
-    return (a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9])
+    return (a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11])
 
 
-@kernel
-def _sample(P, x, modes, acc, k, t, u_p, u_n, sample_time, substeps, out, ev_t, ev_kind,
-            ev_count):
+@kernel(inline=True)
+def _sample(P, S, smem, x, modes, acc, k, t, u_p, u_n, sample_time, substeps, out, ev_t,
+            ev_kind, ev_count):
     """Record the plant at sample k (its acceleration there is acc), then integrate it to
-    the next sample with the commands held: (status, new state)."""
+    the next sample with the commands held, and the velocity sensor's analogue stage
+    with it: (status, new state)."""
     lim = P[U_MAX]
     u_p = min(max(u_p, -lim), lim)
     u_n = min(max(u_n, -lim), lim)
@@ -128,18 +133,20 @@ def _sample(P, x, modes, acc, k, t, u_p, u_n, sample_time, substeps, out, ev_t, 
         status, x = advance(x, modes, t + j * h, h, u_p, u_n, P, ev_t, ev_kind, ev_count)
         if status != OK:
             return status, x
+        velocity_stage(S, smem, x[Y], x[V])
     return _healthy(x), x
 
 
-@kernel
-def _measure_ideal(x, acc):
-    """Ideal sensors: the exact y, v, a, p_P, p_N at the sample (a = 0 while stuck)."""
-    return x[Y], x[V], acc, x[PP], x[PN]
+@kernel(inline=True)
+def _measure(S, smem, noise, k, x, acc):
+    """The measurement chain at the sample (acc, exactly 0 while stuck, is the true
+    acceleration that ideal sensors give)."""
+    return measure(S, smem, noise, k, x[Y], x[V], acc, x[PP], x[PN])
 
 
 @kernel
-def run_open_loop(P, state, modes, commands, sample_time, substeps, out, ev_t, ev_kind,
-                  ev_count):
+def run_open_loop(P, S, smem, state, modes, commands, sample_time, substeps, out, ev_t,
+                  ev_kind, ev_count):
     """Open-loop sampled-data run: commands[k] is held over [k Ts, (k+1) Ts).
 
     ``state`` (NX floats) and ``modes`` are updated in place; out[:, k] records the plant
@@ -151,9 +158,9 @@ def run_open_loop(P, state, modes, commands, sample_time, substeps, out, ev_t, e
     status = OK
     k = 0
     for k in range(n):
-        status, x = _sample(P, x, modes, _acceleration(x, modes, P), k, k * sample_time,
-                            commands[k, 0], commands[k, 1], sample_time, substeps, out, ev_t,
-                            ev_kind, ev_count)
+        status, x = _sample(P, S, smem, x, modes, _acceleration(x, modes, P), k,
+                            k * sample_time, commands[k, 0], commands[k, 1], sample_time,
+                            substeps, out, ev_t, ev_kind, ev_count)
         if status != OK:
             break
     for i in range(NX):
@@ -166,24 +173,31 @@ def run_open_loop(P, state, modes, commands, sample_time, substeps, out, ev_t, e
     return OK, n
 
 
-@kernel
-def _record_control(ctl, k, ref, mem):
+@kernel(inline=True)
+def _record_control(ctl, k, ref, mem, y, v, a, p_p, p_n):
     ctl[0, k] = ref[0, k]
     ctl[1, k] = ref[1, k]
     ctl[2, k] = ref[2, k]
     ctl[3, k] = mem[0]
     ctl[4, k] = mem[1]
     ctl[5, k] = mem[2]
+    ctl[6, k] = y
+    ctl[7, k] = v
+    ctl[8, k] = a
+    ctl[9, k] = p_p
+    ctl[10, k] = p_n
 
 
 @kernel
-def run_closed_loop(P, state, modes, C, mem, ref, sample_time, substeps, out, ctl, ev_t,
-                    ev_kind, ev_count):
+def run_closed_loop(P, state, modes, C, mem, S, smem, noise, ref, sample_time, substeps, out,
+                    ctl, ev_t, ev_kind, ev_count):
     """Closed-loop run of a built-in law (packed in C, state mem) on the reference
-    ref[:, k] = (y_d, v_d, a_d, j_d) at t = k Ts, k = 0..n. Returns (status, samples done).
+    ref[:, k] = (y_d, v_d, a_d, j_d) at t = k Ts, k = 0..n, measured by the chain S
+    (state smem, standard normals noise[:, k]). Returns (status, samples done).
     """
     n = ref.shape[1] - 1
     x = _as_tuple(state)
+    start_velocity_stage(S, smem, x[Y], x[V])
     status = OK
     k = 0
     u_p = 0.0
@@ -191,14 +205,14 @@ def run_closed_loop(P, state, modes, C, mem, ref, sample_time, substeps, out, ct
     acc = 0.0
     for k in range(n + 1):
         acc = _acceleration(x, modes, P)
-        y, v, a, p_p, p_n = _measure_ideal(x, acc)
+        y, v, a, p_p, p_n = _measure(S, smem, noise, k, x, acc)
         u_p, u_n = supervise(C, mem, y, v, a, p_p, p_n, ref[0, k], ref[1, k], ref[2, k],
                              ref[3, k])
-        _record_control(ctl, k, ref, mem)
+        _record_control(ctl, k, ref, mem, y, v, a, p_p, p_n)
         if k == n:
             break
-        status, x = _sample(P, x, modes, acc, k, k * sample_time, u_p, u_n, sample_time,
-                            substeps, out, ev_t, ev_kind, ev_count)
+        status, x = _sample(P, S, smem, x, modes, acc, k, k * sample_time, u_p, u_n,
+                            sample_time, substeps, out, ev_t, ev_kind, ev_count)
         if status != OK:
             break
     for i in range(NX):
@@ -211,22 +225,22 @@ def run_closed_loop(P, state, modes, C, mem, ref, sample_time, substeps, out, ct
 
 
 @kernel
-def plant_sample(P, state, modes, k, u_p, u_n, sample_time, substeps, out, ev_t, ev_kind,
-                 ev_count):
+def plant_sample(P, S, smem, state, modes, k, u_p, u_n, sample_time, substeps, out, ev_t,
+                 ev_kind, ev_count):
     """The generic path's step: one sample of the plant from Python; returns the status."""
     x = _as_tuple(state)
-    status, x = _sample(P, x, modes, _acceleration(x, modes, P), k, k * sample_time, u_p, u_n,
-                        sample_time, substeps, out, ev_t, ev_kind, ev_count)
+    status, x = _sample(P, S, smem, x, modes, _acceleration(x, modes, P), k, k * sample_time,
+                        u_p, u_n, sample_time, substeps, out, ev_t, ev_kind, ev_count)
     for i in range(NX):
         state[i] = x[i]
     return status
 
 
 @kernel
-def plant_measure(P, state, modes):
-    """The generic path's ideal measurement."""
+def plant_measure(P, state, modes, S, smem, noise, k):
+    """The generic path's measurement (the same chain as the compiled loop)."""
     x = _as_tuple(state)
-    return _measure_ideal(x, _acceleration(x, modes, P))
+    return _measure(S, smem, noise, k, x, _acceleration(x, modes, P))
 
 
 @kernel
@@ -277,6 +291,7 @@ def initial_vector(bench: Bench, initial: InitialState, *, position: float = 0.0
     P = pack(bench, pressures[0], pressures[1], temps[0], temps[1])
     x0 = np.zeros(NX)
     x0[Y], x0[V], x0[PP], x0[PN] = initial.position, initial.velocity, pressures[0], pressures[1]
+    x0[TH_P] = x0[TH_N] = 1.0
     stop = 1 if initial.position == half else (-1 if initial.position == -half else 0)
     if initial.velocity != 0.0:
         mode = 1 if initial.velocity > 0 else -1
@@ -318,8 +333,8 @@ def _commands_array(commands, duration, sample_time) -> np.ndarray:
 def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], tuple[float, float]],
              *, trajectory: Trajectory | None = None, duration: float | None = None,
              sample_time: float = DEFAULT_SAMPLE_TIME, substeps: int = DEFAULT_SUBSTEPS,
-             initial: InitialState | None = None, compiled: bool = True,
-             max_events: int = 100_000) -> Result:
+             initial: InitialState | None = None, sensors: SensorChain | None = None,
+             compiled: bool = True, max_events: int = 100_000) -> Result:
     """Simulate the drive in open loop or under a controller.
 
     Parameters
@@ -341,6 +356,9 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
         Runge-Kutta steps per sample, >= 1.
     initial : InitialState, optional
         Defaults: at rest at y_d(0) (or 0), at the rest pressures, at T_S.
+    sensors : SensorChain, optional
+        The measurement chain between plant and controller (closed loop); default:
+        ideal sensors (the exact states, sampled).
     compiled : bool
         Run a built-in law inside the compiled loop (True) or through the generic
         Python path (False; same result, slower). Other controllers always use the
@@ -366,8 +384,8 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
         raise ParameterError(f"duration = {duration!r} s: must be > 0")
     closed = hasattr(inputs, "step") and hasattr(inputs, "reset")
     initial = initial or InitialState()
-    ev_t = np.zeros(max_events)
-    ev_kind = np.zeros(max_events, dtype=np.int64)
+    ev_t = np.empty(max_events)
+    ev_kind = np.empty(max_events, dtype=np.int64)
     ev_count = np.zeros(1, dtype=np.int64)
     info = {"substeps": substeps, "sample_time": sample_time,
             "stiction_band": (-bench.friction.static_force_neg, bench.friction.static_force_pos)}
@@ -377,8 +395,9 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
         cmds = _commands_array(inputs, duration, sample_time)
         x, modes, P = initial_vector(bench, initial)
         out = np.empty((len(SIGNALS), cmds.shape[0] + 1))
-        status, k = run_open_loop(P, x, modes, cmds, float(sample_time), substeps, out, ev_t,
-                                  ev_kind, ev_count)
+        S = pack_sensors(SensorChain.ideal_sensors(), bench.cylinder.stroke, sample_time, substeps)
+        status, k = run_open_loop(P, S, np.zeros(NM), x, modes, cmds, float(sample_time),
+                                  substeps, out, ev_t, ev_kind, ev_count)
         ctl = None
     else:
         if not isinstance(trajectory, Trajectory):
@@ -391,6 +410,13 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
         if n < 1:
             raise ParameterError(f"duration = {end:g} s: shorter than one sample")
         ref = np.ascontiguousarray(trajectory.evaluate(np.arange(n + 1) * sample_time))
+        chain = sensors or SensorChain.ideal_sensors()
+        if not isinstance(chain, SensorChain):
+            raise ParameterError(f"sensors: expected a SensorChain, got {type(chain).__name__}")
+        S = pack_sensors(chain, bench.cylinder.stroke, float(sample_time), substeps)
+        smem = np.zeros(NM)
+        noise = noise_table(chain, n + 1)
+        info["sensors"] = "ideal" if chain.ideal else f"bench (seed {chain.seed})"
         x, modes, P = initial_vector(bench, initial, position=float(ref[0, 0]))
         out = np.empty((len(SIGNALS), n + 1))
         ctl = np.empty((len(CONTROL_SIGNALS), n + 1))
@@ -398,24 +424,27 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
         info["path"] = "compiled" if packed is not None else "generic"
         if packed is not None:
             C, mem = packed
-            status, k = run_closed_loop(P, x, modes, C, mem, ref, float(sample_time), substeps,
-                                        out, ctl, ev_t, ev_kind, ev_count)
+            status, k = run_closed_loop(P, x, modes, C, mem, S, smem, noise, ref,
+                                        float(sample_time), substeps, out, ctl, ev_t, ev_kind,
+                                        ev_count)
         else:
-            status, k = _generic_loop(inputs, P, x, modes, ref, float(sample_time), substeps,
-                                      out, ctl, ev_t, ev_kind, ev_count)
+            start_velocity_stage(S, smem, x[Y], x[V])
+            status, k = _generic_loop(inputs, P, x, modes, S, smem, noise, ref,
+                                      float(sample_time), substeps, out, ctl, ev_t, ev_kind,
+                                      ev_count)
     if status != OK:
         raise SimulationError(_STATUS[status], time=(k + 1) * sample_time, state=_state_dict(x))
     return _result(out, ctl, ev_t[: ev_count[0]], ev_kind[: ev_count[0]], sample_time, info)
 
 
-def _generic_loop(controller, P, x, modes, ref, sample_time, substeps, out, ctl, ev_t,
-                  ev_kind, ev_count):
+def _generic_loop(controller, P, x, modes, S, smem, noise, ref, sample_time, substeps, out,
+                  ctl, ev_t, ev_kind, ev_count):
     """The closed loop in Python around the compiled plant, for any controller."""
     n = ref.shape[1] - 1
     monitor = getattr(controller, "monitor", None)
     u_p = u_n = 0.0
     for k in range(n + 1):
-        m = Measurement(*plant_measure(P, x, modes))
+        m = Measurement(*plant_measure(P, x, modes, S, smem, noise, k))
         r = Reference(*(float(v) for v in ref[:, k]))
         if k == 0:
             controller.reset(m, r)
@@ -424,11 +453,12 @@ def _generic_loop(controller, P, x, modes, ref, sample_time, substeps, out, ctl,
             raise SimulationError("the controller returned a non-finite command",
                                   time=k * sample_time, state=_state_dict(x))
         ctl[:3, k] = ref[:3, k]
-        ctl[3:, k] = monitor() if monitor else (0.0, 0.0, 0.0)
+        ctl[3:6, k] = monitor() if monitor else (0.0, 0.0, 0.0)
+        ctl[6:, k] = m
         if k == n:
             break
-        status = plant_sample(P, x, modes, k, u_p, u_n, sample_time, substeps, out, ev_t,
-                              ev_kind, ev_count)
+        status = plant_sample(P, S, smem, x, modes, k, u_p, u_n, sample_time, substeps, out,
+                              ev_t, ev_kind, ev_count)
         if status != OK:
             return status, k
     plant_record(P, x, modes, n, u_p, u_n, out)
@@ -436,7 +466,8 @@ def _generic_loop(controller, P, x, modes, ref, sample_time, substeps, out, ctl,
 
 
 def _state_dict(x: np.ndarray) -> dict[str, float]:
-    names = ("y", "v", "p_P", "p_N", "x_P", "dx_P", "ddx_P", "x_N", "dx_N", "ddx_N")
+    names = ("y", "v", "p_P", "p_N", "x_P", "dx_P", "ddx_P", "x_N", "dx_N", "ddx_N",
+             "theta_P", "theta_N")
     return {n: float(v) for n, v in zip(names, x)}
 
 

@@ -7,18 +7,19 @@ from hypothesis import strategies as st
 
 import pneumadrive as pd
 from pneumadrive.plant.drive import characteristic, pack
-from pneumadrive.plant.flow import FlowMap, flow_function, orifice
+from pneumadrive.plant.flow import FlowMap, flow_function, flow_law, orifice
 from pneumadrive.plant.equilibrium import leakage_equilibrium
 
 B_CR, R_LAM = 0.3, 1e-3
+LAW = flow_law(B_CR, R_LAM)
 pressures = st.floats(1e4, 1e7)
 
 
 @settings(max_examples=200, deadline=None)
 @given(p_up=pressures, r1=st.floats(0.0, B_CR), r2=st.floats(0.0, B_CR), c=st.floats(1e-10, 1e-7))
 def test_choked_flow_does_not_depend_on_downstream_pressure(p_up, r1, r2, c):
-    q1 = orifice(c, p_up, 1.0, r1 * p_up, 1.0, 1.185, B_CR, R_LAM)
-    q2 = orifice(c, p_up, 1.0, r2 * p_up, 1.0, 1.185, B_CR, R_LAM)
+    q1 = orifice(c, p_up, 1.0, r1 * p_up, 1.0, 1.185, LAW)
+    q2 = orifice(c, p_up, 1.0, r2 * p_up, 1.0, 1.185, LAW)
     assert q1 == q2 == pytest.approx(c * 1.185 * p_up, rel=1e-12)
 
 
@@ -26,27 +27,27 @@ def test_choked_flow_does_not_depend_on_downstream_pressure(p_up, r1, r2, c):
 @given(p=pressures, c=st.floats(1e-10, 1e-7), temp=st.floats(200.0, 500.0))
 def test_no_flow_at_equal_pressures(p, c, temp):
     root = np.sqrt(293.15 / temp)
-    assert orifice(c, p, root, p, root, 1.185, B_CR, R_LAM) == 0.0
+    assert orifice(c, p, root, p, root, 1.185, LAW) == 0.0
 
 
 @settings(max_examples=300, deadline=None)
 @given(p_a=pressures, p_b=pressures, c=st.floats(1e-10, 1e-7))
 def test_flow_reverses_with_the_pressure_difference(p_a, p_b, c):
-    q_ab = orifice(c, p_a, 1.0, p_b, 1.0, 1.185, B_CR, R_LAM)
-    q_ba = orifice(c, p_b, 1.0, p_a, 1.0, 1.185, B_CR, R_LAM)
+    q_ab = orifice(c, p_a, 1.0, p_b, 1.0, 1.185, LAW)
+    q_ba = orifice(c, p_b, 1.0, p_a, 1.0, 1.185, LAW)
     assert q_ab == -q_ba
     assert np.sign(q_ab) == np.sign(p_a - p_b)
 
 
 def test_flow_function_is_continuous_and_monotone():
     r = np.linspace(0.0, 1.0, 200001)
-    phi = np.array([flow_function(x, B_CR, R_LAM) for x in r])
+    phi = np.array([flow_function(x, LAW) for x in r])
     assert phi[0] == 1.0 and phi[-1] == 0.0
     assert np.all(np.diff(phi) <= 0.0)
     assert np.max(np.abs(np.diff(phi))) < 1e-3  # no jump, including at the laminar edge
     # the elliptic law itself above the critical ratio
     x = 0.65
-    assert flow_function(x, B_CR, R_LAM) == pytest.approx(np.sqrt(1 - ((x - B_CR) / (1 - B_CR))**2))
+    assert flow_function(x, LAW) == pytest.approx(np.sqrt(1 - ((x - B_CR) / (1 - B_CR))**2))
 
 
 def test_valve_characteristic_signs(bench):

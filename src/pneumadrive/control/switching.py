@@ -21,7 +21,7 @@ from .position import position_command
 from .pressure import pressure_command
 
 
-@kernel
+@kernel(inline=True)
 def supervise(C, mem, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d):
     """One sample of a built-in controller: (u_P, u_N).
 

@@ -17,15 +17,17 @@ import numpy as np
 
 from .._compile import kernel
 from ..params import Bench
-from .flow import FlowMap, pack_table, valve_flow
+from .flow import FlowMap, flow_law, pack_table, valve_flow
 from .friction import mode_at_rest, resting_friction, sliding_friction
 from .layout import (A11, A12, A13, AREA_N, AREA_P, B_CR, C_LEAK, C_MAX, EV_BREAKAWAY_NEG,
                      EV_BREAKAWAY_POS, EV_IMPACT_NEG, EV_IMPACT_POS, EV_REVERSAL, EV_STICK,
                      EVENT_BUFFER_FULL, F_EXT, FC_NEG, FC_POS, FLOW_TABLE, FS_NEG, FS_POS,
-                     GAS_R, HALF_STROKE, KAPPA, MASS, NP, OK, P_EXHAUST, P_REF_N, P_REF_P,
+                     GAS_R, HALF_STROKE, INV_MASS, INV_SPAN, INV_U_MAX, KAPPA, LAM_SLOPE, MASS,
+                     NP, OK, R_EDGE, P_EXHAUST, P_REF_N, P_REF_P,
                      P_SUPPLY, PN, PP, R_LAM, RESTITUTION, RHO_0, ROOT_REF_N, ROOT_REF_P,
                      ROOT_SUPPLY, STRIBECK, T_EXP, T_REF,
-                     T_REF_N, T_REF_P, T_SUPPLY, TOO_MANY_EVENTS, U_MAX, V, VDEAD_N, VDEAD_P,
+                     T_REF_N, T_REF_P, T_SUPPLY, TH_N, TH_P, TOO_MANY_EVENTS, U_MAX, V,
+                     VDEAD_N, VDEAD_P,
                      VISCOUS, Y)
 
 # The event location stops when the bracket on the event time is this narrow [s].
@@ -71,6 +73,10 @@ def pack(bench: Bench, p_p0: float, p_n0: float, t_p0: float, t_n0: float) -> np
     P[ROOT_SUPPLY] = math.sqrt(fl.reference_temperature / su.supply_temperature)
     P[ROOT_REF_P] = math.sqrt(fl.reference_temperature / t_p0)
     P[ROOT_REF_N] = math.sqrt(fl.reference_temperature / t_n0)
+    # constants of the hot path, so that it multiplies instead of dividing
+    _, P[INV_SPAN], P[R_EDGE], P[LAM_SLOPE] = flow_law(fl.critical_ratio, fl.laminar_ratio)
+    P[INV_U_MAX] = 1.0 / va.command_limit
+    P[INV_MASS] = 1.0 / bench.load.mass
     path = bench.map_path()
     if path is None:
         return P
@@ -88,17 +94,10 @@ def chamber_volumes(y, P):
 
 
 @kernel
-def chamber_temperatures(p_p, p_n, P):
-    """T_P, T_N [K] from the polytropic law T^k p^(1-k) = const (PHYSICS.md section 2)."""
-    return (P[T_REF_P] * (p_p / P[P_REF_P]) ** P[T_EXP],
-            P[T_REF_N] * (p_n / P[P_REF_N]) ** P[T_EXP])
-
-
-@kernel
-def _chamber_air(p, p_ref, t_ref, root_ref, P):
-    """(T [K], sqrt(T_0 / T)) of a chamber by the polytropic law, with a single power."""
-    theta = (p / p_ref) ** (0.5 * P[T_EXP])
-    return t_ref * theta * theta, root_ref / theta
+def chamber_temperatures(x, P):
+    """T_P, T_N [K] of the polytropic law T^k p^(1-k) = const (PHYSICS.md section 2):
+    T_X = T_X0 theta_X^2 with theta_X = (p_X / p_X0)^((k - 1) / (2 k)) (layout.TH_X)."""
+    return P[T_REF_P] * x[TH_P] * x[TH_P], P[T_REF_N] * x[TH_N] * x[TH_N]
 
 
 @kernel
@@ -122,14 +121,18 @@ def dry_friction(x, mode, P):
 def rates(x, mode, u_p, u_n, P):
     """dx/dt of the drive (a tuple like x) with commands (u_p, u_n) [V] already saturated
     (Eq. 1, 2)."""
-    y, v, p_p, p_n, xp, xp1, xp2, xn, xn1, xn2 = x
+    y, v, p_p, p_n, xp, xp1, xp2, xn, xn1, xn2, th_p, th_n = x
     vol_p, vol_n = chamber_volumes(y, P)
-    t_p, root_p = _chamber_air(p_p, P[P_REF_P], P[T_REF_P], P[ROOT_REF_P], P)
-    t_n, root_n = _chamber_air(p_n, P[P_REF_N], P[T_REF_N], P[ROOT_REF_N], P)
-    q_p = valve_flow(xp, p_p, root_p, P)
-    q_n = valve_flow(xn, p_n, root_n, P)
+    # the chambers' air: T = T0 theta^2, and the flow's sqrt(T_ref / T) = root0 / theta
+    t_p = P[T_REF_P] * th_p * th_p
+    t_n = P[T_REF_N] * th_n * th_n
+    q_p = valve_flow(xp, p_p, P[ROOT_REF_P] / th_p, P)
+    q_n = valve_flow(xn, p_n, P[ROOT_REF_N] / th_n, P)
     dp_p = P[KAPPA] / vol_p * (P[GAS_R] * t_p * q_p - P[AREA_P] * p_p * v)
     dp_n = P[KAPPA] / vol_n * (P[GAS_R] * t_n * q_n + P[AREA_N] * p_n * v)
+    # d theta / dt = (k - 1) / (2 k) theta (dp / dt) / p
+    dth_p = 0.5 * P[T_EXP] * th_p * dp_p / p_p
+    dth_n = 0.5 * P[T_EXP] * th_n * dp_n / p_n
     if mode == 0:
         dy = 0.0
         dv = 0.0
@@ -137,18 +140,18 @@ def rates(x, mode, u_p, u_n, P):
         f_a = P[AREA_P] * p_p - P[AREA_N] * p_n - P[F_EXT]
         f_f = sliding_friction(v, mode, P[FS_POS], P[FS_NEG], P[FC_POS], P[FC_NEG], P[STRIBECK])
         dy = v
-        dv = (f_a - P[VISCOUS] * v - f_f) / P[MASS]
+        dv = (f_a - P[VISCOUS] * v - f_f) * P[INV_MASS]
     # spool dynamics, Eq. 1, with k1 = a13 (static gain 1)
     ddxp = -P[A11] * xp2 - P[A12] * xp1 - P[A13] * (xp - u_p)
     ddxn = -P[A11] * xn2 - P[A12] * xn1 - P[A13] * (xn - u_n)
-    return (dy, dv, dp_p, dp_n, xp1, xp2, ddxp, xn1, xn2, ddxn)
+    return (dy, dv, dp_p, dp_n, xp1, xp2, ddxp, xn1, xn2, ddxn, dth_p, dth_n)
 
 
 @kernel
 def _axpy(x, h, k):
     return (x[0] + h * k[0], x[1] + h * k[1], x[2] + h * k[2], x[3] + h * k[3],
             x[4] + h * k[4], x[5] + h * k[5], x[6] + h * k[6], x[7] + h * k[7],
-            x[8] + h * k[8], x[9] + h * k[9])
+            x[8] + h * k[8], x[9] + h * k[9], x[10] + h * k[10], x[11] + h * k[11])
 
 
 @kernel
@@ -163,7 +166,9 @@ def _rk4_sum(x, h, a, b, c, d):
             x[6] + w * (a[6] + 2.0 * (b[6] + c[6]) + d[6]),
             x[7] + w * (a[7] + 2.0 * (b[7] + c[7]) + d[7]),
             x[8] + w * (a[8] + 2.0 * (b[8] + c[8]) + d[8]),
-            x[9] + w * (a[9] + 2.0 * (b[9] + c[9]) + d[9]))
+            x[9] + w * (a[9] + 2.0 * (b[9] + c[9]) + d[9]),
+            x[10] + w * (a[10] + 2.0 * (b[10] + c[10]) + d[10]),
+            x[11] + w * (a[11] + 2.0 * (b[11] + c[11]) + d[11]))
 
 
 @kernel
@@ -182,7 +187,7 @@ def rk4_step(x, mode, h, u_p, u_n, P):
     k4 = rates(_axpy(x, h, k3), mode, u_p, u_n, P)
     z = _rk4_sum(x, h, k1, k2, k3, k4)
     return (z[0], z[1], z[2], z[3], _flush(z[4]), _flush(z[5]), _flush(z[6]), _flush(z[7]),
-            _flush(z[8]), _flush(z[9]))
+            _flush(z[8]), _flush(z[9]), z[10], z[11])
 
 
 @kernel

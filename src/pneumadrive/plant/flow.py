@@ -18,50 +18,61 @@ import numpy as np
 
 from .._compile import kernel
 from ..errors import ParameterError
-from .layout import (B_CR, C_LEAK, C_MAX, FLOW_TABLE, P_EXHAUST, P_SUPPLY, R_LAM, RHO_0,
-                     ROOT_SUPPLY, U_MAX)
+from .layout import (B_CR, C_LEAK, C_MAX, FLOW_TABLE, INV_SPAN, INV_U_MAX, LAM_SLOPE,
+                     P_EXHAUST, P_SUPPLY, R_EDGE, RHO_0, ROOT_SUPPLY)
 
 
 @kernel
-def flow_function(r, b_cr, r_lam):
+def flow_law(b_cr, r_lam):
+    """The constants of Phi for a critical ratio b_cr and a laminar width r_lam:
+    (b_cr, 1 / (1 - b_cr), 1 - r_lam, Phi(1 - r_lam) / r_lam)."""
+    inv_span = 1.0 / (1.0 - b_cr)
+    edge = 1.0 - r_lam
+    s = (edge - b_cr) * inv_span
+    return b_cr, inv_span, edge, math.sqrt(1.0 - s * s) / r_lam
+
+
+@kernel
+def flow_function(r, law):
     """ISO 6358 Phi(r) of the pressure ratio r = p_down / p_up in [0, 1].
 
     1 when choked (r <= b_cr), the elliptic law above, made linear over the last
-    ``r_lam`` of the ratio so that its slope stays finite at r -> 1.
+    r_lam of the ratio so that its slope stays finite at r -> 1 (``law`` from
+    :func:`flow_law`).
     """
+    b_cr, inv_span, edge, slope = law
     if r <= b_cr:
         return 1.0
-    r1 = 1.0 - r_lam
-    if r < r1:
-        s = (r - b_cr) / (1.0 - b_cr)
+    if r < edge:
+        s = (r - b_cr) * inv_span
         return math.sqrt(1.0 - s * s)
-    s1 = (r1 - b_cr) / (1.0 - b_cr)
-    return math.sqrt(1.0 - s1 * s1) * (1.0 - r) / r_lam
+    return slope * (1.0 - r)
 
 
 @kernel
-def orifice(conductance, p_a, root_a, p_b, root_b, rho_0, b_cr, r_lam):
+def orifice(conductance, p_a, root_a, p_b, root_b, rho_0, law):
     """Mass flow [kg/s] from side a to side b through an ISO 6358 restriction.
 
     ``root_X`` = sqrt(T_0 / T_X) is the temperature factor of side X (T_0 the ISO
     reference temperature); the upstream side's applies. Flow reverses when p_b > p_a.
     """
     if p_a >= p_b:
-        return conductance * rho_0 * p_a * root_a * flow_function(p_b / p_a, b_cr, r_lam)
-    return -conductance * rho_0 * p_b * root_b * flow_function(p_a / p_b, b_cr, r_lam)
+        return conductance * rho_0 * p_a * root_a * flow_function(p_b / p_a, law)
+    return -conductance * rho_0 * p_b * root_b * flow_function(p_a / p_b, law)
 
 
 @kernel
 def analytic_flow(u, p, root_t, P):
     """q_m [kg/s] into a chamber at pressure p [Pa], spool at u [V]; root_t = sqrt(T_0 / T)
     of the chamber's air (the supply and the atmosphere are at T_S)."""
-    opening = u / P[U_MAX]
+    opening = u * P[INV_U_MAX]
     span = P[C_MAX] - P[C_LEAK]
     c_in = P[C_LEAK] + span * min(max(opening, 0.0), 1.0)
     c_out = P[C_LEAK] + span * min(max(-opening, 0.0), 1.0)
     root_s = P[ROOT_SUPPLY]
-    q_in = orifice(c_in, P[P_SUPPLY], root_s, p, root_t, P[RHO_0], P[B_CR], P[R_LAM])
-    q_out = orifice(c_out, p, root_t, P[P_EXHAUST], root_s, P[RHO_0], P[B_CR], P[R_LAM])
+    law = (P[B_CR], P[INV_SPAN], P[R_EDGE], P[LAM_SLOPE])
+    q_in = orifice(c_in, P[P_SUPPLY], root_s, p, root_t, P[RHO_0], law)
+    q_out = orifice(c_out, p, root_t, P[P_EXHAUST], root_s, P[RHO_0], law)
     return q_in - q_out
 
 
@@ -111,9 +122,8 @@ def table_flow(u, p, P, at):
 def valve_flow(u, p, root_t, P):
     """The plant's flow stage: the measured map when one is packed, else the analytic one
     (root_t = sqrt(T_0 / T) of the chamber's air)."""
-    at = int(P[FLOW_TABLE])
-    if at > 0:
-        return table_flow(u, p, P, at)
+    if P[FLOW_TABLE] > 0.0:
+        return table_flow(u, p, P, int(P[FLOW_TABLE]))
     return analytic_flow(u, p, root_t, P)
 
 

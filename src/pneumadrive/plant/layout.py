@@ -6,6 +6,9 @@ The plant's continuous state ``x`` (float64, length :data:`NX`)::
     PP, PN      chamber pressures [Pa] (absolute)
     XP..XP2     spool position of valve P [V] and its first two derivatives
     XN..XN2     the same for valve N
+    TH_P, TH_N  theta_X = (p_X / p_X0)^((k - 1) / (2 k)) [1]: the polytropic law
+                T_X = T_X0 theta_X^2 in differential form, integrated with the pressures
+                (it saves the power function in every evaluation of the rates)
 
 The discrete state is two integers: the friction mode (+1 slip with v > 0, 0 stick,
 -1 slip with v < 0) and the end-stop contact (+1 at y = +l/2, -1 at y = -l/2, 0 free).
@@ -14,8 +17,8 @@ The parameter vector ``P`` (float64, length :data:`NP`) holds the bench in SI un
 packed once per simulation by :func:`pneumadrive.plant.drive.pack`.
 """
 
-Y, V, PP, PN, XP, XP1, XP2, XN, XN1, XN2 = range(10)
-NX = 10
+Y, V, PP, PN, XP, XP1, XP2, XN, XN1, XN2, TH_P, TH_N = range(12)
+NX = 12
 
 (
     MASS, AREA_P, AREA_N, VDEAD_P, VDEAD_N, HALF_STROKE, VISCOUS, F_EXT,
@@ -24,8 +27,9 @@ NX = 10
     A11, A12, A13, U_MAX,
     C_MAX, C_LEAK, B_CR, R_LAM, RHO_0, T_REF, FLOW_TABLE,
     P_REF_P, P_REF_N, T_REF_P, T_REF_N, T_EXP, ROOT_SUPPLY, ROOT_REF_P, ROOT_REF_N,
-) = range(38)
-NP = 38
+    INV_SPAN, R_EDGE, LAM_SLOPE, INV_U_MAX, INV_MASS,
+) = range(43)
+NP = 43
 
 # friction modes
 SLIP_POS, STICK, SLIP_NEG = 1, 0, -1
