@@ -135,3 +135,21 @@ def test_identify_from_the_bench_and_from_a_measured_map(tmp_path, capsys):
     (tmp_path / "broken.csv").write_text("u_V,p_Pa,qm_kg_s\n1,2\n")
     assert main(["identify", "--map", str(tmp_path / "broken.csv"), "--out", str(tmp_path / "c")]) == 2
     assert "broken.csv:2: expected 3 columns" in capsys.readouterr().err
+
+
+def test_compare_puts_ideal_and_bench_chain_side_by_side(capsys):
+    assert main(["compare", "paper-fig10", "--sensors", "both"]) == 0
+    header = capsys.readouterr().out.splitlines()[0]
+    assert "paper-fig10 (ideal)" in header and "paper-fig10 (bench)" in header
+
+
+def test_run_over_seeds_reports_the_spread(tmp_path, capsys):
+    import json
+    assert main(["run", "paper-fig10", "--seeds", "3", "--out", str(tmp_path)]) == 0
+    spread = json.loads((tmp_path / "seeds.json").read_text())
+    assert spread["seeds"] == [0, 1, 2]
+    s = spread["spread"]["max_dynamic_error_m"]
+    assert s["min"] <= s["mean"] <= s["max"] and s["std"] > 0  # the seeds really differ
+    assert "over 3 seeds" in capsys.readouterr().out
+    assert main(["run", "paper-fig10", "--sensors", "ideal", "--seeds", "2", "--out", str(tmp_path)]) == 2
+    assert "no noise to seed" in capsys.readouterr().err
