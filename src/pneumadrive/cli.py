@@ -205,8 +205,8 @@ def _last_phase_slips(m) -> str:
     times = [s["t"] for s in m["slip_events"] if last["t_start"] <= s["t"] <= last["t_end"]]
     if not times:
         return "none"
-    shown = ", ".join(f"{x:.1f}" for x in times[:4])
-    return shown + (f", ... ({len(times)})" if len(times) > 4 else "")
+    shown = ", ".join(f"{x:.1f}" for x in times[:3])
+    return shown + (f" ... ({len(times)})" if len(times) > 3 else "")
 
 
 def _cmd_compare(args) -> int:
