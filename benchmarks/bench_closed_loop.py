@@ -11,21 +11,11 @@ Run: python benchmarks/bench_closed_loop.py
 
 from __future__ import annotations
 
-import statistics
-import time
+from _timing import median_time
 
 import pneumadrive as pd
 from pneumadrive.scenario import build_controller
 from pneumadrive.sensing.sensors import SensorChain
-
-
-def median_time(fn, runs):
-    times = []
-    for _ in range(runs):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def main() -> None:

@@ -25,6 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
 import pneumadrive as pd  # noqa: E402
+from _timing import median_time  # noqa: E402
 from reference import ReferenceDrive  # noqa: E402
 
 TS = 1e-3
@@ -37,15 +38,6 @@ def case(bench, seconds):
     t = np.arange(int(round(seconds / TS))) * TS
     u = np.sin(2 * np.pi * 0.5 * t)
     return np.column_stack([u, -u]), p_p, p_n
-
-
-def median_time(fn, runs):
-    times = []
-    for _ in range(runs):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def main() -> None:

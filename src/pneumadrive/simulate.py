@@ -117,15 +117,25 @@ def _as_tuple(a):
     return (a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11])
 
 
+@kernel
+def _saturate(u, lim):
+    return min(max(u, -lim), lim)
+
+
+@kernel
+def _store(state, x):
+    for i in range(NX):
+        state[i] = x[i]
+
+
 @kernel(inline=True)
 def _sample(P, S, smem, x, modes, acc, k, t, u_p, u_n, sample_time, substeps, out, ev_t,
             ev_kind, ev_count):
     """Record the plant at sample k (its acceleration there is acc), then integrate it to
     the next sample with the commands held, and the velocity sensor's analogue stage
     with it: (status, new state)."""
-    lim = P[U_MAX]
-    u_p = min(max(u_p, -lim), lim)
-    u_n = min(max(u_n, -lim), lim)
+    u_p = _saturate(u_p, P[U_MAX])
+    u_n = _saturate(u_n, P[U_MAX])
     _record(out, k, x, modes, acc, u_p, u_n, P)
     h = sample_time / substeps
     status = OK
@@ -163,13 +173,11 @@ def run_open_loop(P, S, smem, state, modes, commands, sample_time, substeps, out
                             substeps, out, ev_t, ev_kind, ev_count)
         if status != OK:
             break
-    for i in range(NX):
-        state[i] = x[i]
+    _store(state, x)
     if status != OK:
         return status, k
-    lim = P[U_MAX]
-    _record(out, n, x, modes, _acceleration(x, modes, P), min(max(commands[n - 1, 0], -lim), lim),
-            min(max(commands[n - 1, 1], -lim), lim), P)
+    _record(out, n, x, modes, _acceleration(x, modes, P), _saturate(commands[n - 1, 0], P[U_MAX]),
+            _saturate(commands[n - 1, 1], P[U_MAX]), P)
     return OK, n
 
 
@@ -215,12 +223,10 @@ def run_closed_loop(P, state, modes, C, mem, S, smem, noise, ref, sample_time, s
                             sample_time, substeps, out, ev_t, ev_kind, ev_count)
         if status != OK:
             break
-    for i in range(NX):
-        state[i] = x[i]
+    _store(state, x)
     if status != OK:
         return status, k
-    _record(out, n, x, modes, acc, min(max(u_p, -P[U_MAX]), P[U_MAX]),
-            min(max(u_n, -P[U_MAX]), P[U_MAX]), P)
+    _record(out, n, x, modes, acc, _saturate(u_p, P[U_MAX]), _saturate(u_n, P[U_MAX]), P)
     return OK, n
 
 
@@ -231,8 +237,7 @@ def plant_sample(P, S, smem, state, modes, k, u_p, u_n, sample_time, substeps, o
     x = _as_tuple(state)
     status, x = _sample(P, S, smem, x, modes, _acceleration(x, modes, P), k, k * sample_time,
                         u_p, u_n, sample_time, substeps, out, ev_t, ev_kind, ev_count)
-    for i in range(NX):
-        state[i] = x[i]
+    _store(state, x)
     return status
 
 
@@ -245,10 +250,9 @@ def plant_measure(P, state, modes, S, smem, noise, k):
 
 @kernel
 def plant_record(P, state, modes, k, u_p, u_n, out):
-    lim = P[U_MAX]
     x = _as_tuple(state)
-    _record(out, k, x, modes, _acceleration(x, modes, P), min(max(u_p, -lim), lim),
-            min(max(u_n, -lim), lim), P)
+    _record(out, k, x, modes, _acceleration(x, modes, P), _saturate(u_p, P[U_MAX]),
+            _saturate(u_n, P[U_MAX]), P)
 
 
 def initial_vector(bench: Bench, initial: InitialState, *, position: float = 0.0
