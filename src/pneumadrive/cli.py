@@ -197,6 +197,30 @@ def comparison_table(experiments) -> str:
     return "\n".join(lines)
 
 
+def rows_table(experiments) -> str:
+    """One row per experiment: the metrics that compare laws (the paper's value, where it
+    reports one, in brackets)."""
+    header = ["scenario", "sensors", "max dyn. error [mm]", "mean static error [mm]",
+              "slips (static)", "after switch", "detected", "drift [kPa/s]"]
+    table = [header]
+    for e in experiments:
+        m, p = e.metrics, _paper_values(e.scenario)
+        static = f"{1e3 * m['mean_static_error_m']:.3f}"
+        if "mean_static_error_m" in p:
+            static += f" ({1e3 * p['mean_static_error_m']:.2f})"
+        dyn = f"{1e3 * m['max_dynamic_error_m']:.3f}"
+        if "max_dynamic_error_m" in p:
+            dyn += f" ({1e3 * p['max_dynamic_error_m']:.2f})"
+        table.append([e.scenario.name, e.result.info.get("sensors", "ideal").split(" ")[0], dyn,
+                      static, str(len(m["slip_events"])), str(len(m["slip_events_after_switch"])),
+                      str(len(m["slip_events_detected"])), f"{m['pressure_drift_pa_per_s'] / 1e3:.2f}"])
+    widths = [max(len(r[i]) for r in table) for i in range(len(header))]
+    lines = ["  ".join(c.ljust(w) if i < 2 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths)))
+             for r in table]
+    lines.insert(1, "-" * len(lines[0]))
+    return "\n".join(lines)
+
+
 def _last_phase_slips(m) -> str:
     phases = m["static_phases"]
     if not phases:
@@ -227,6 +251,8 @@ def _cmd_compare(args) -> int:
     if args.json:
         print(json.dumps([{"scenario": e.scenario.name, "metrics": e.metrics,
                            "paper": _paper_values(e.scenario)} for e in experiments], indent=2))
+    elif args.rows:
+        print(rows_table(experiments))
     else:
         print(comparison_table(experiments))
         if args.out:
@@ -293,6 +319,8 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_ = sub.add_parser("compare", help="run scenarios and print one table with the paper's values")
     cmp_.add_argument("scenarios", nargs="+", help="scenario files or built-in names")
     cmp_.add_argument("--json", action="store_true", help="print JSON instead of the table")
+    cmp_.add_argument("--rows", action="store_true",
+                      help="one row per scenario (for many scenarios, e.g. all the laws)")
     cmp_.add_argument("--out", help="also write each run to OUT/<scenario>/")
     cmp_.add_argument("--sensors", choices=("scenario", "ideal", "bench", "both"),
                       default="scenario", help="measurement chain; 'both' puts ideal and "

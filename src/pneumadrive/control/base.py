@@ -54,14 +54,18 @@ class Controller(Protocol):
 
 # --- the packed vector of the built-in laws -------------------------------------------
 (KRT, AREA_P, AREA_N, VDEAD_P, VDEAD_N, HALF_STROKE, MASS, VISCOUS, F_EXT, U_LIMIT, GAS_RT,
- K_Y, K_V, K_A, K_P, K_N, EPS_1, EPS_2, EPS_BACK, LAW, SUPERVISED, P_LOW, P_HIGH) = range(23)
-PHI = 23
+ K_Y, K_V, K_A, K_P, K_N, EPS_1, EPS_2, EPS_BACK, LAW, SUPERVISED, P_LOW, P_HIGH,
+ G1, G2, G3, G4, G5, TS_C) = range(29)
+PHI = 29
 PSI_POS = PHI + DEGREE + 1
 PSI_NEG = PSI_POS + DEGREE + 1
 NC = PSI_NEG + DEGREE + 1
 
-# position laws (more come with the other laws of the paper's comparison)
-LAW_NONE, LAW_LINEARISING = 0, 1
+# position laws: G1..G5 are the gains of the laws other than the linearising one
+LAW_NONE, LAW_LINEARISING, LAW_BACKSTEPPING, LAW_SLIDING, LAW_SUPERTWISTING, LAW_PID = range(6)
+# the controller's state: mode, the held pressures, and two integrators of the laws
+MEM_MODE, MEM_P_P, MEM_P_N, MEM_I0, MEM_I1 = range(5)
+NMEM = 5
 # controller modes, recorded as ``ctrl_mode``
 MODE_POSITION, MODE_PRESSURE = 0, 1
 

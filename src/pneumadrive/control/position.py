@@ -12,9 +12,9 @@ import numpy as np
 
 from .._compile import kernel
 from ..errors import ParameterError
-from .base import (AREA_N, AREA_P, GAS_RT, HALF_STROKE, K_A, K_V, K_Y, KRT, LAW,
-                   LAW_LINEARISING, MASS, U_LIMIT, VDEAD_N, VDEAD_P, VISCOUS)
-from .flowmodel import gain, leakage
+from .base import K_A, K_V, K_Y, LAW, LAW_LINEARISING, LAW_NONE, U_LIMIT
+from .lie import by_linearisation, lf3y, volumes  # noqa: F401 (volumes: re-exported)
+from .others import other_position_law
 
 
 @dataclass(frozen=True)
@@ -53,36 +53,23 @@ class PositionGains:
 
 
 @kernel
-def volumes(C, y):
-    """The controller's V_P(y), V_N(y) [m^3] (y kept inside the stroke)."""
-    y = min(max(y, -C[HALF_STROKE]), C[HALF_STROKE])
-    return (C[VDEAD_P] + C[AREA_P] * (C[HALF_STROKE] + y),
-            C[VDEAD_N] + C[AREA_N] * (C[HALF_STROKE] - y))
-
-
-@kernel
 def linearising_position(C, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d):
     """u of Eq. 19 (before saturation)."""
-    vol_p, vol_n = volumes(C, y)
-    krt = C[KRT]
-    m = C[MASS]
-    lf3y = (C[AREA_P] * krt / (m * vol_p) * (leakage(C, p_p) - C[AREA_P] * p_p * v / C[GAS_RT])
-            - C[AREA_N] * krt / (m * vol_n) * (leakage(C, p_n) + C[AREA_N] * p_n * v / C[GAS_RT])
-            - C[VISCOUS] / m * a)
-    num = -lf3y + j_d - C[K_A] * (a - a_d) - C[K_V] * (v - v_d) - C[K_Y] * (y - y_d)
-    # LgLf2y > 0, so sgn u = sgn num decides which psi applies to each chamber
-    sign = 1.0 if num >= 0.0 else -1.0
-    lglf2y = krt / m * (C[AREA_P] * gain(C, p_p, sign) / vol_p
-                        + C[AREA_N] * gain(C, p_n, -sign) / vol_n)
-    return num / lglf2y
+    num = (-lf3y(C, y, v, a, p_p, p_n) + j_d - C[K_A] * (a - a_d) - C[K_V] * (v - v_d)
+           - C[K_Y] * (y - y_d))
+    return by_linearisation(C, y, p_p, p_n, num)
 
 
 @kernel
-def position_command(C, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d):
-    """(u_P, u_N) of the position law selected by C[LAW], saturated."""
+def position_command(C, mem, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d):
+    """(u_P, u_N) of the position law selected by C[LAW], saturated; ``mem`` holds the
+    laws' integrators."""
+    law = int(C[LAW])
     u = 0.0
-    if int(C[LAW]) == LAW_LINEARISING:
+    if law == LAW_LINEARISING:
         u = linearising_position(C, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d)
+    elif law != LAW_NONE:
+        u = other_position_law(C, mem, law, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d)
     lim = C[U_LIMIT]
     u = min(max(u, -lim), lim)
     return u, -u

@@ -8,7 +8,7 @@ from __future__ import annotations
 from .._compile import kernel
 from .base import AREA_N, AREA_P, GAS_RT, K_N, K_P, KRT, U_LIMIT
 from .flowmodel import gain, leakage
-from .position import volumes
+from .lie import volumes
 
 
 @kernel

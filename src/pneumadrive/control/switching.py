@@ -25,7 +25,9 @@ from .pressure import pressure_command
 def supervise(C, mem, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d):
     """One sample of a built-in controller: (u_P, u_N).
 
-    ``mem`` = [mode, p_P^d, p_N^d] is the controller's state, updated in place.
+    ``mem`` = [mode, p_P^d, p_N^d, two integrators of the position laws] is the
+    controller's state, updated in place. The integrators are frozen while the pressures
+    are held.
     """
     if C[SUPERVISED] > 0.5:
         if mem[0] == MODE_POSITION:
@@ -39,4 +41,4 @@ def supervise(C, mem, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d):
         mem[0] = MODE_PRESSURE
     if mem[0] == MODE_PRESSURE:
         return pressure_command(C, y, v, p_p, p_n, mem[1], mem[2])
-    return position_command(C, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d)
+    return position_command(C, mem, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d)
