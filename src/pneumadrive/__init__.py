@@ -7,8 +7,11 @@ The public API, by step of an experiment:
   :func:`rest_pressures`
 - control model: :func:`identify`, :class:`ControlModel`
 - control laws: :class:`PositionTracking`, :class:`PositionGains`,
-  :class:`PressureRegulation`, :class:`SwitchingSupervisor`; the contract
-  :class:`Controller` with :class:`Measurement` and :class:`Reference`
+  :class:`PressureRegulation`, :class:`SwitchingSupervisor`; the other position laws
+  :class:`Backstepping`, :class:`SlidingMode`, :class:`SuperTwisting`,
+  :class:`PIDFeedforward`; the contract :class:`Controller` with :class:`Measurement`
+  and :class:`Reference`
+- measurement: :class:`SensorChain`
 - trajectories: :class:`Trajectory`, :class:`Move`
 - experiments: :func:`load_scenario`, :func:`run_scenario`, :func:`compute_metrics`
 - results and figures: :class:`Result`, :class:`Event`, :func:`plot_drive`,
@@ -16,7 +19,8 @@ The public API, by step of an experiment:
 """
 
 from .control.base import Controller, Measurement, Reference
-from .control.laws import PositionTracking, PressureRegulation, SwitchingSupervisor
+from .control.laws import (Backstepping, PIDFeedforward, PositionTracking, PressureRegulation,
+                           SlidingMode, SuperTwisting, SwitchingSupervisor)
 from .control.model import ControlModel, IdentificationError, identify
 from .control.position import PositionGains
 from .errors import ParameterError, SimulationError
@@ -28,10 +32,12 @@ from .plant.rig import friction_rig
 from .plots import plot_drive, plot_experiment, plot_identification
 from .result import Event, Result
 from .scenario import Scenario, load_scenario, run_scenario
+from .sensing.sensors import SensorChain
 from .simulate import InitialState, simulate
 from .trajectory import Move, Trajectory
 
 __all__ = [
+    "Backstepping", "PIDFeedforward", "SensorChain", "SlidingMode", "SuperTwisting",
     "Bench", "ControlModel", "Controller", "Event", "FlowMap", "IdentificationError",
     "InitialState", "Measurement", "MetricOptions", "Move", "ParameterError", "PositionGains",
     "PositionTracking", "PressureRegulation", "Reference", "Result", "Scenario",

@@ -36,9 +36,9 @@ class MatchedPlant:
                          self.krt / v_p * (q_p - self.sp * p_p * v / self.rt),
                          self.krt / v_n * (q_n + self.sn * p_n * v / self.rt)])
 
-    def run(self, controller, z0, reference, duration):
+    def run(self, controller, z0, reference, duration, ts=TS):
         z = np.array(z0, float)
-        n = int(round(duration / TS))
+        n = int(round(duration / ts))
         out = np.empty((n + 1, 4))
         for k in range(n + 1):
             out[k] = z
@@ -46,13 +46,13 @@ class MatchedPlant:
             m = Measurement(z[0], z[1], a, z[2], z[3])
             if k == 0:
                 controller.reset(m, reference)
-            u_p, u_n = controller.step(k * TS, m, reference)
+            u_p, u_n = controller.step(k * ts, m, reference)
             k1 = self.rates(z, u_p, u_n)
-            k2 = self.rates(z + TS / 2 * k1, u_p, u_n)
-            k3 = self.rates(z + TS / 2 * k2, u_p, u_n)
-            k4 = self.rates(z + TS * k3, u_p, u_n)
-            z = z + TS / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        return np.arange(n + 1) * TS, out
+            k2 = self.rates(z + ts / 2 * k1, u_p, u_n)
+            k3 = self.rates(z + ts / 2 * k2, u_p, u_n)
+            k4 = self.rates(z + ts * k3, u_p, u_n)
+            z = z + ts / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return np.arange(n + 1) * ts, out
 
 
 @pytest.fixture(scope="module")
@@ -122,3 +122,84 @@ def test_pressure_errors_decay_as_exp_minus_k_t(bench, matched):
               f"decay {worst_held:.2f} Pa (e0 = {e[0]:g} Pa)")
         assert worst < (k_x * TS / 2 * np.exp(-1) + 1e-3) * abs(e[0])
         assert worst_held < 2e-3 * abs(e[0])
+
+
+# --- the other position laws (control/others.py) ------------------------------------
+from scipy.linalg import expm  # noqa: E402
+
+from pneumadrive.control.laws import Backstepping, PIDFeedforward, SlidingMode, SuperTwisting  # noqa: E402
+
+
+def _start(bench, e0=1e-3):
+    return [e0, 0.0, 4.5e5, _balanced(bench, 4.5e5)]
+
+
+def _surface(plant, z, lam):
+    a = np.array([plant.rates(row, 0.0, 0.0)[1] for row in z])
+    return a + 2 * lam * z[:, 1] + lam**2 * z[:, 0]
+
+
+def test_backstepping_errors_follow_the_z_dynamics(bench, matched):
+    plant, model = matched
+    c1, c2, c3 = 30.0, 40.0, 80.0
+    e0 = 1e-3
+    t, z = plant.run(Backstepping(bench, model, c1=c1, c2=c2, c3=c3, sample_time=TS),
+                     _start(bench, e0), Reference(0.0, 0.0, 0.0, 0.0), 0.4)
+    a_mat = np.array([[-c1, 1.0, 0.0], [-1.0, -c2, 1.0], [0.0, -1.0, -c3]])
+    z0 = np.array([e0, c1 * e0, e0 * (1 + c1 * c2)])
+    e_cf = np.array([(expm(a_mat * tk) @ z0)[0] for tk in t[::100]])
+    worst = np.max(np.abs(z[::100, 0] - e_cf))
+    print(f"backstepping: max |e - closed form| = {worst:.2e} m")
+    assert worst < 0.01 * e0
+    # V = |z|^2 / 2 decays at least as exp(-2 min(c) t)
+    v_cf = np.array([np.sum((expm(a_mat * tk) @ z0) ** 2) for tk in t[::100]])
+    assert np.all(v_cf <= np.sum(z0**2) * np.exp(-2 * c1 * t[::100]) * 1.0001)
+
+
+def test_sliding_mode_reaches_the_layer_then_decays_in_closed_form(bench, matched):
+    plant, model = matched
+    lam, k, phi, eta = 40.0, 20.0, 0.5, 60.0
+    t, z = plant.run(SlidingMode(bench, model, lam=lam, k=k, phi=phi, eta=eta, sample_time=TS),
+                     _start(bench), Reference(0.0, 0.0, 0.0, 0.0), 0.15)
+    s = _surface(plant, z, lam)
+    s0 = s[0]
+    assert s0 > phi  # starts outside the boundary layer
+    t1 = np.log((s0 + k / eta) / (phi + k / eta)) / eta  # reaching time
+    s_cf = np.where(t < t1, (s0 + k / eta) * np.exp(-eta * t) - k / eta,
+                    phi * np.exp(-(k / phi + eta) * (t - t1)))
+    worst = np.max(np.abs(s - s_cf))
+    print(f"sliding: reaches the layer at {t1 * 1e3:.1f} ms (bound |s0|/k = {s0 / k * 1e3:.0f} ms); "
+          f"max |s - closed form| = {worst:.3e} m/s^2 (s0 = {s0:.2f})")
+    assert t1 <= s0 / k
+    assert worst < 0.02 * s0
+
+
+def test_super_twisting_reaches_the_surface_in_finite_time(bench, matched):
+    plant, model = matched
+    lam = 50.0
+    t, z = plant.run(SuperTwisting(bench, model, lam=lam, alpha=60.0, beta=20.0, sample_time=TS),
+                     _start(bench), Reference(0.0, 0.0, 0.0, 0.0), 0.4)
+    s = _surface(plant, z, lam)
+    reached = np.flatnonzero(np.abs(s) > 1e-3 * abs(s[0]))[-1] + 1
+    t_r = t[reached]
+    print(f"super-twisting: |s| < 1e-3 |s0| from t = {t_r * 1e3:.1f} ms on")
+    assert t_r < 0.2
+    # then the error obeys (d/dt + lam)^2 e = 0
+    e_r, de_r = z[reached, 0], z[reached, 1]
+    tau = t[reached:] - t_r
+    e_cf = (e_r + (de_r + lam * e_r) * tau) * np.exp(-lam * tau)
+    assert np.max(np.abs(z[reached:, 0] - e_cf)) < 0.01 * 1e-3
+
+
+def test_pid_converges_on_the_matched_model(bench, matched):
+    """PID is not model-based and promises no rate: it must be stable and converge (its
+    integral supplies the leakage flow at rest, slowly: a time constant of seconds)."""
+    plant, model = matched
+    ts = 5e-4
+    t, z = plant.run(PIDFeedforward(bench, model, sample_time=ts), _start(bench),
+                     Reference(0.0, 0.0, 0.0, 0.0), 8.0, ts=ts)
+    e = np.abs(z[:, 0])
+    n = int(1.0 / ts)
+    peaks = np.array([np.max(e[i:i + n]) for i in range(0, e.size - n, n)])
+    print(f"pid: |e| envelope per second: {np.round(peaks * 1e3, 3)} mm")
+    assert np.all(np.diff(peaks) < 0) and peaks[-1] < 0.1 * 1e-3

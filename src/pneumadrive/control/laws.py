@@ -139,7 +139,7 @@ class PIDFeedforward(_OtherLaw):
     gain_names = ("k_p", "k_i", "k_d", "k_fv", "k_fa")
 
     def __init__(self, bench: Bench, model: ControlModel, *, k_p: float = 100.0,
-                 k_i: float = 100.0, k_d: float = 5.0, k_fv: float = 12.0, k_fa: float = 0.5,
+                 k_i: float = 100.0, k_d: float = 15.0, k_fv: float = 12.0, k_fa: float = 0.5,
                  sample_time: float = 1e-3):
         super().__init__(bench, model, {
             "k_p": _positive("k_p", k_p), "k_i": _positive("k_i", k_i, zero=True),
