@@ -28,7 +28,8 @@ def main() -> None:
         initial = pd.InitialState(pressure_p=p_p, pressure_n=p_n)
         for sensors in (SensorChain(), SensorChain.ideal_sensors()):
             for substeps, compiled, runs in ((1, True, 5), (2, True, 5), (1, False, 3)):
-                def run():
+                def run(scn=scn, ctrl=ctrl, substeps=substeps, initial=initial,
+                        sensors=sensors, compiled=compiled):
                     return pd.simulate(scn.bench, ctrl, trajectory=scn.trajectory,
                                        substeps=substeps, initial=initial, sensors=sensors,
                                        compiled=compiled)

@@ -10,8 +10,8 @@ around the same compiled plant.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,8 +34,11 @@ from .sensing.sensors import (NM, SensorChain, measure, noise_table, pack_sensor
 from .trajectory import Trajectory
 
 DEFAULT_SAMPLE_TIME = 1e-3
-# Integration steps per sample: the smallest count that meets the accuracy bound
-# (1 um, 100 Pa against a tight-tolerance reference) on the open-loop check.
+# Integration steps per sample. One already meets the accuracy bound of the open-loop
+# check (1 um, 100 Pa against a tight-tolerance reference: 0.26 um, 0.7 Pa); two keep it
+# close in violent cases too (a full-open valve driving the carriage into an end stop,
+# against steps of Ts/8: 7 um, 100 Pa with one, 0.25 um, 3 Pa with two). Scenarios may
+# declare their own.
 DEFAULT_SUBSTEPS = 2
 
 SIGNALS = (

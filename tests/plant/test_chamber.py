@@ -1,7 +1,6 @@
 """Chamber thermodynamics: closed chambers follow the polytropic law (PHYSICS.md section 2)."""
 
 import numpy as np
-import pytest
 
 import pneumadrive as pd
 

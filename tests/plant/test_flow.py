@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import pneumadrive as pd
-from pneumadrive.plant.drive import characteristic, pack
+from pneumadrive.plant.drive import characteristic
 from pneumadrive.plant.flow import FlowMap, flow_function, flow_law, orifice
 from pneumadrive.plant.equilibrium import leakage_equilibrium
 

@@ -89,7 +89,7 @@ def test_velocity_stage_is_a_first_order_low_pass():
 
 
 def test_ideal_sensors_give_the_exact_states():
-    chain, S = SensorChain.ideal_sensors(), pack_sensors(SensorChain.ideal_sensors(), STROKE, TS, 2)
+    S = pack_sensors(SensorChain.ideal_sensors(), STROKE, TS, 2)
     assert measure(S, np.zeros(NM), np.zeros((4, 1)), 0, 0.1, 0.2, 0.3, 4e5, 5e5) == (
         0.1, 0.2, 0.3, 4e5, 5e5)
 
