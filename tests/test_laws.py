@@ -69,3 +69,15 @@ def test_pid_slips_without_integral_action_too():
     without = run_scenario(load_scenario("pid").with_controller(k_pid_i=0.0)).metrics
     print(f"pid slips: k_i = 100: {len(with_i['slip_events'])}, k_i = 0: {len(without['slip_events'])}")
     assert len(without["slip_events"]) >= 0.5 * len(with_i["slip_events"]) >= 2
+
+
+@pytest.mark.parametrize("name", ["supertwisting-switching", "pid"])
+def test_other_laws_give_the_same_result_on_both_paths(name):
+    """Laws with integrators (super-twisting's nu, PID's integral), compiled and through
+    the generic path, with the bench's chain: equal to the bit."""
+    import numpy as np
+    scn = load_scenario(name)
+    a = run_scenario(scn, compiled=True).result
+    b = run_scenario(scn, compiled=False).result
+    for sig in a.names:
+        np.testing.assert_array_equal(a[sig], b[sig], err_msg=sig)

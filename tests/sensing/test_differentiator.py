@@ -70,3 +70,18 @@ def test_a_step_in_the_signal_derivative_is_recovered_in_finite_time():
     # after it, z1 chatters by about 1.1 L tau = 0.11 around the slope
     settled = np.flatnonzero(np.abs(np.array(out) - 2.0) > 0.2)
     assert t[settled[-1]] - 1.0 < 5 * 2.0 / lip
+
+
+def test_the_chain_runs_either_form_with_configurable_gains():
+    """Both forms inside the compiled loop on the paper's switching experiment; gains and
+    L come from the chain's parameters."""
+    import pneumadrive as pd
+    from pneumadrive.sensing.sensors import SensorChain
+    scn = pd.load_scenario("paper-fig10")
+    first = pd.run_scenario(scn).metrics
+    second = pd.run_scenario(scn.with_sensors(SensorChain(acceleration="levant2"))).metrics
+    assert first["slip_events_after_switch"] == second["slip_events_after_switch"] == []
+    assert second["max_dynamic_error_m"] < 3e-3
+    # a gain changes the estimate, hence the run
+    other = pd.run_scenario(scn.with_sensors(SensorChain(levant1_gain_1=2.0))).result
+    assert not np.array_equal(other["a_meas"], pd.run_scenario(scn).result["a_meas"])

@@ -23,23 +23,28 @@ def _sign(e):
     return 1.0 if e > 0.0 else (-1.0 if e < 0.0 else 0.0)
 
 
+# Levant's standard gains (the defaults): (1.5, 1.1) for the first order, (2.0, 2.12,
+# 1.1) for the second; SensorChain makes them configurable.
+
+
 @kernel
-def levant1(z0, z1, f, lipschitz, tau):
+def levant1(z0, z1, f, lipschitz, tau, k1=1.5, k2=1.1):
     """One sample of the first-order differentiator: new (z0 ~ f, z1 ~ f')."""
     e = z0 - f
     s = _sign(e)
-    z0_new = z0 + tau * (z1 - 1.5 * math.sqrt(lipschitz) * math.sqrt(abs(e)) * s)
-    z1_new = z1 - tau * 1.1 * lipschitz * s
+    z0_new = z0 + tau * (z1 - k1 * math.sqrt(lipschitz) * math.sqrt(abs(e)) * s)
+    z1_new = z1 - tau * k2 * lipschitz * s
     return z0_new, z1_new
 
 
 @kernel
-def levant2(z0, z1, z2, f, lipschitz, tau):
+def levant2(z0, z1, z2, f, lipschitz, tau, k1=2.0, k2=2.12, k3=1.1):
     """One sample of the second-order differentiator: new (z0 ~ f, z1 ~ f', z2 ~ f'')."""
     e = z0 - f
     s = _sign(e)
     a = abs(e)
-    z0_new = z0 + tau * z1 + 0.5 * tau * tau * z2 - tau * 2.0 * lipschitz ** (1.0 / 3.0) * a ** (2.0 / 3.0) * s
-    z1_new = z1 + tau * z2 - tau * 2.12 * lipschitz ** (2.0 / 3.0) * a ** (1.0 / 3.0) * s
-    z2_new = z2 - tau * 1.1 * lipschitz * s
+    z0_new = (z0 + tau * z1 + 0.5 * tau * tau * z2
+              - tau * k1 * lipschitz ** (1.0 / 3.0) * a ** (2.0 / 3.0) * s)
+    z1_new = z1 + tau * z2 - tau * k2 * lipschitz ** (2.0 / 3.0) * a ** (1.0 / 3.0) * s
+    z2_new = z2 - tau * k3 * lipschitz * s
     return z0_new, z1_new, z2_new

@@ -55,6 +55,11 @@ class SensorChain(_Section):
     lipschitz: float = _q("m/s^3", 0.0, 1e9, lo_open=True,
                           doc="Levant's L: a bound of |d2v/dt2| (levant1) or |d3y/dt3| (levant2)",
                           default=1000.0)
+    levant1_gain_1: float = _q("1", 0.0, 100.0, lo_open=True, default=1.5)
+    levant1_gain_2: float = _q("1", 0.0, 100.0, lo_open=True, default=1.1)
+    levant2_gain_1: float = _q("1", 0.0, 100.0, lo_open=True, default=2.0)
+    levant2_gain_2: float = _q("1", 0.0, 100.0, lo_open=True, default=2.12)
+    levant2_gain_3: float = _q("1", 0.0, 100.0, lo_open=True, default=1.1)
     seed: int = 0
 
     def _check(self) -> None:
@@ -70,6 +75,8 @@ class SensorChain(_Section):
     def ideal_sensors(cls) -> "SensorChain":
         return cls(ideal=True)
 
+
+
     def with_seed(self, seed: int) -> "SensorChain":
         import dataclasses
 
@@ -78,8 +85,8 @@ class SensorChain(_Section):
 
 # packed vector of the chain
 (IDEAL, STEP_P, FS_P, SIGMA_P, NL_P, HYST_P, Y_LOW, Y_RANGE, STEP_Y, SIGMA_Y, LIN_Y, V_RANGE,
- STEP_V, SIGMA_V, METHOD, LIP, TAU, DECAY, RAMP) = range(19)
-NS = 19
+ STEP_V, SIGMA_V, METHOD, LIP, TAU, DECAY, RAMP, K1, K2, K3) = range(22)
+NS = 22
 # sensor memory: hysteresis outputs, differentiator states, started flag, the analogue
 # velocity stage's output [m/s] and its last input
 H_P, H_N, Z0, Z1, Z2, STARTED, V_FILTER, V_INPUT = range(8)
@@ -107,6 +114,10 @@ def pack_sensors(chain: SensorChain, stroke: float, sample_time: float,
     S[SIGMA_V] = chain.velocity_noise
     S[METHOD] = float(METHODS.index(chain.acceleration))
     S[LIP] = chain.lipschitz
+    if chain.acceleration == "levant1":
+        S[K1], S[K2] = chain.levant1_gain_1, chain.levant1_gain_2
+    else:
+        S[K1], S[K2], S[K3] = chain.levant2_gain_1, chain.levant2_gain_2, chain.levant2_gain_3
     S[TAU] = sample_time
     w_h = 2.0 * math.pi * chain.velocity_cutoff * sample_time / substeps
     S[DECAY] = math.exp(-w_h)
@@ -198,14 +209,16 @@ def measure(S, memory, noise, k, y, v, acc, p_p, p_n):
         if memory[STARTED] == 0.0:
             memory[Z0], memory[Z1] = v_m, 0.0
         else:
-            memory[Z0], memory[Z1] = levant1(memory[Z0], memory[Z1], v_m, S[LIP], S[TAU])
+            memory[Z0], memory[Z1] = levant1(memory[Z0], memory[Z1], v_m, S[LIP], S[TAU],
+                                             S[K1], S[K2])
         a_m = memory[Z1]
     else:
         if memory[STARTED] == 0.0:
             memory[Z0], memory[Z1], memory[Z2] = y_m, v_m, 0.0
         else:
             memory[Z0], memory[Z1], memory[Z2] = levant2(memory[Z0], memory[Z1], memory[Z2],
-                                                         y_m, S[LIP], S[TAU])
+                                                         y_m, S[LIP], S[TAU], S[K1], S[K2],
+                                                         S[K3])
         a_m = memory[Z2]
     memory[STARTED] = 1.0
     return y_m, v_m, a_m, pp_m, pn_m
