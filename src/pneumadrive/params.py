@@ -196,7 +196,9 @@ class FlowStage(_Section):
 
     The analytic map is a supply and an exhaust ISO 6358 orifice (PHYSICS.md section 2);
     ``map_file`` (a CSV of a measured map, path relative to the parameter file) replaces
-    it when given.
+    it when given. A measured map is used as measured (at its bench's temperature): the
+    plant applies no temperature correction to it, unlike the analytic map, whose
+    exhaust flow follows the chamber's temperature.
     """
 
     section: ClassVar[str] = "flow"
