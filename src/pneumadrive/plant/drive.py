@@ -310,6 +310,18 @@ def advance(x, modes, t, h, u_p, u_n, P, ev_t, ev_kind, ev_count):
     to (ev_t, ev_kind) at ev_count[0]. Status is layout.OK, TOO_MANY_EVENTS or
     EVENT_BUFFER_FULL.
     """
+    # the common case, inlined into the loop: a step without any event
+    mode = modes[0]
+    stop = modes[1]
+    x_end = rk4_step(x, mode, h, u_p, u_n, P)
+    if event_value(0, x_end, mode, stop, P) >= 0.0 and event_value(1, x_end, mode, stop, P) >= 0.0:
+        return OK, x_end
+    return _advance_with_events(x, modes, t, h, u_p, u_n, P, ev_t, ev_kind, ev_count)
+
+
+@kernel
+def _advance_with_events(x, modes, t, h, u_p, u_n, P, ev_t, ev_kind, ev_count):
+    """The step of :func:`advance` when an event happens in it: locate, switch, go on."""
     remaining = h
     t_now = t
     for _ in range(MAX_EVENTS_PER_STEP):
