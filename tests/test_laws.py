@@ -81,3 +81,11 @@ def test_other_laws_give_the_same_result_on_both_paths(name):
     b = run_scenario(scn, compiled=False).result
     for sig in a.names:
         np.testing.assert_array_equal(a[sig], b[sig], err_msg=sig)
+
+
+def test_a_law_with_integrators_refuses_another_sample_time(bench):
+    model, _ = pd.identify(bench)
+    law = pd.SuperTwisting(bench, model, sample_time=1e-3)
+    traj = load_scenario("supertwisting").trajectory
+    with pytest.raises(pd.ParameterError, match=r"sample_time = 0.002 s: the controller was made for 0.001 s"):
+        pd.simulate(bench, law, trajectory=traj, sample_time=2e-3)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._compile import kernel
-from .control.base import Controller, Measurement, Reference
+from .control.base import TS_C, Controller, Measurement, Reference
 from .control.switching import supervise
 from .errors import ParameterError, SimulationError
 from .params import Bench
@@ -427,6 +427,12 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
         x, modes, P = initial_vector(bench, initial, position=float(ref[0, 0]))
         out = np.empty((len(SIGNALS), n + 1))
         ctl = np.empty((len(CONTROL_SIGNALS), n + 1))
+        if hasattr(inputs, "compiled"):
+            # laws with integrators are discretised for one sample time
+            law_ts = float(inputs.compiled()[0][TS_C])
+            if law_ts > 0.0 and abs(law_ts - sample_time) > 1e-12 * sample_time:
+                raise ParameterError(f"sample_time = {sample_time:g} s: the controller was made "
+                                     f"for {law_ts:g} s (its sample_time argument)")
         packed = inputs.compiled() if (compiled and hasattr(inputs, "compiled")) else None
         info["path"] = "compiled" if packed is not None else "generic"
         if packed is not None:
