@@ -6,7 +6,8 @@ check) instead of a Python exception check on every division in the hot path.
 numba's on-disk cache checks only the source file of the function it compiles, not the
 files of the kernels it calls, so an edited callee could run stale. The cache therefore
 lives in a folder named after a hash of the whole package's source (unless the user
-set ``NUMBA_CACHE_DIR``): any change to any kernel starts a fresh cache.
+set ``NUMBA_CACHE_DIR``): any change to any kernel starts a fresh cache. Caches of other
+versions left unused for 30 days are removed.
 """
 
 import hashlib
@@ -27,8 +28,26 @@ def _cache_dir() -> str:
     return str(base / "pneumadrive" / f"numba-{digest.hexdigest()[:16]}")
 
 
+def _prune(current: str, max_age_days: float = 30.0) -> None:
+    """Remove the caches of other source versions unused for ``max_age_days``."""
+    import shutil
+    import time
+
+    here = Path(current)
+    if not here.parent.is_dir():
+        return
+    limit = time.time() - max_age_days * 86400.0
+    for other in here.parent.glob("numba-*"):
+        try:
+            if other != here and other.is_dir() and other.stat().st_mtime < limit:
+                shutil.rmtree(other, ignore_errors=True)
+        except OSError:
+            pass
+
+
 if not os.environ.get("NUMBA_CACHE_DIR"):
     numba.config.CACHE_DIR = _cache_dir()
+    _prune(numba.config.CACHE_DIR)
 
 
 def kernel(fn=None, *, inline: bool = False):
