@@ -295,7 +295,7 @@ def initial_vector(bench: Bench, initial: InitialState, *, position: float = 0.0
             raise ParameterError(f"initial.{name} = {t:g} K: outside the allowed range "
                                  "[100, 600] K")
         temps.append(float(t))
-    P = pack(bench, pressures[0], pressures[1], temps[0], temps[1])
+    P = pack(bench, temps[0], temps[1])
     x0 = np.zeros(NX)
     x0[Y], x0[V], x0[PP], x0[PN] = initial.position, initial.velocity, pressures[0], pressures[1]
     x0[TH_P] = x0[TH_N] = 1.0
@@ -427,13 +427,15 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
         x, modes, P = initial_vector(bench, initial, position=float(ref[0, 0]))
         out = np.empty((len(SIGNALS), n + 1))
         ctl = np.empty((len(CONTROL_SIGNALS), n + 1))
-        if hasattr(inputs, "compiled"):
+        packed = inputs.compiled() if hasattr(inputs, "compiled") else None
+        if packed is not None:
             # laws with integrators are discretised for one sample time
-            law_ts = float(inputs.compiled()[0][TS_C])
+            law_ts = float(packed[0][TS_C])
             if law_ts > 0.0 and abs(law_ts - sample_time) > 1e-12 * sample_time:
                 raise ParameterError(f"sample_time = {sample_time:g} s: the controller was made "
                                      f"for {law_ts:g} s (its sample_time argument)")
-        packed = inputs.compiled() if (compiled and hasattr(inputs, "compiled")) else None
+        if not compiled:
+            packed = None
         info["path"] = "compiled" if packed is not None else "generic"
         if packed is not None:
             C, mem = packed

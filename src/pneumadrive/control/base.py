@@ -63,9 +63,9 @@ NC = PSI_NEG + DEGREE + 1
 
 # position laws: G1..G5 are the gains of the laws other than the linearising one
 LAW_NONE, LAW_LINEARISING, LAW_BACKSTEPPING, LAW_SLIDING, LAW_SUPERTWISTING, LAW_PID = range(6)
-# the controller's state: mode, the held pressures, and two integrators of the laws
-MEM_MODE, MEM_P_P, MEM_P_N, MEM_I0, MEM_I1 = range(5)
-NMEM = 5
+# the controller's state: mode, the held pressures, and the integrator of a law
+MEM_MODE, MEM_P_P, MEM_P_N, MEM_I0 = range(4)
+NMEM = 4
 # controller modes, recorded as ``ctrl_mode``
 MODE_POSITION, MODE_PRESSURE = 0, 1
 

@@ -15,7 +15,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._compile import kernel
 from ..errors import ParameterError
 from ..params import Bench
 
@@ -24,15 +23,6 @@ DEGREE = 5
 
 class IdentificationError(ParameterError):
     """The static characteristic does not give a usable control model."""
-
-
-@kernel
-def horner(coef, s):
-    """Polynomial with coefficients ``coef`` (highest power first) at s."""
-    acc = 0.0
-    for c in coef:
-        acc = acc * s + c
-    return acc
 
 
 @dataclass(frozen=True)
@@ -75,10 +65,6 @@ class ControlModel:
         s = self._s(p)
         psi = np.where(u > 0, np.polyval(self.psi_pos, s), np.polyval(self.psi_neg, s))
         return np.polyval(self.phi, s) + psi * u
-
-    def packed(self) -> np.ndarray:
-        """[p_low, p_high, phi (6), psi+ (6), psi- (6)] for the compiled laws."""
-        return np.concatenate([[self.p_low, self.p_high], self.phi, self.psi_pos, self.psi_neg])
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ import numpy as np
 from .._compile import kernel
 from ..errors import ParameterError
 from .base import K_A, K_V, K_Y, LAW, LAW_LINEARISING, LAW_NONE, U_LIMIT
-from .lie import by_linearisation, lf3y, volumes  # noqa: F401 (volumes: re-exported)
+from .lie import by_linearisation, lf3y
 from .others import other_position_law
 
 

@@ -25,9 +25,8 @@ from .pressure import pressure_command
 def supervise(C, mem, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d):
     """One sample of a built-in controller: (u_P, u_N).
 
-    ``mem`` = [mode, p_P^d, p_N^d, two integrators of the position laws] is the
-    controller's state, updated in place. The integrators are frozen while the pressures
-    are held.
+    ``mem`` = [mode, p_P^d, p_N^d, the position law's integrator] is the controller's
+    state, updated in place. The integrator is frozen while the pressures are held.
     """
     if C[SUPERVISED] > 0.5:
         if mem[0] == MODE_POSITION:

@@ -19,16 +19,14 @@ from .._compile import kernel
 from ..params import Bench
 from .flow import FlowMap, flow_law, pack_table, valve_flow
 from .friction import mode_at_rest, resting_friction, sliding_friction
-from .layout import (A11, A12, A13, AREA_N, AREA_P, B_CR, C_LEAK, C_MAX, EV_BREAKAWAY_NEG,
-                     EV_BREAKAWAY_POS, EV_IMPACT_NEG, EV_IMPACT_POS, EV_REVERSAL, EV_STICK,
-                     EVENT_BUFFER_FULL, F_EXT, FC_NEG, FC_POS, FLOW_TABLE, FS_NEG, FS_POS,
-                     GAS_R, HALF_STROKE, INV_MASS, INV_SPAN, INV_U_MAX, KAPPA, LAM_SLOPE, MASS,
-                     NP, OK, R_EDGE, P_EXHAUST, P_REF_N, P_REF_P,
-                     P_SUPPLY, PN, PP, R_LAM, RESTITUTION, RHO_0, ROOT_REF_N, ROOT_REF_P,
-                     ROOT_SUPPLY, STRIBECK, T_EXP, T_REF,
-                     T_REF_N, T_REF_P, T_SUPPLY, TH_N, TH_P, TOO_MANY_EVENTS, U_MAX, V,
-                     VDEAD_N, VDEAD_P,
-                     VISCOUS, Y)
+from .layout import (A11, A12, A13, AREA_N, AREA_P, B_CR, C_LEAK, C_MAX, EVENT_BUFFER_FULL,
+                     EV_BREAKAWAY_NEG, EV_BREAKAWAY_POS, EV_IMPACT_NEG, EV_IMPACT_POS,
+                     EV_REVERSAL, EV_STICK, FC_NEG, FC_POS, FLOW_TABLE, FS_NEG, FS_POS,
+                     F_EXT, GAS_R, HALF_STROKE, INV_MASS, INV_SPAN, INV_U_MAX, KAPPA,
+                     LAM_SLOPE, MASS, NP, OK, PN, PP, P_EXHAUST, P_SUPPLY, RESTITUTION,
+                     RHO_0, ROOT_REF_N, ROOT_REF_P, ROOT_SUPPLY, R_EDGE, STRIBECK, TH_N,
+                     TH_P, TOO_MANY_EVENTS, T_EXP, T_REF_N, T_REF_P, U_MAX, V, VDEAD_N,
+                     VDEAD_P, VISCOUS, Y)
 
 # The event location stops when the bracket on the event time is this narrow [s].
 EVENT_TIME_TOL = 1e-13
@@ -37,11 +35,12 @@ MAX_EVENTS_PER_STEP = 200
 MIN_REBOUND_SPEED = 1e-3
 
 
-def pack(bench: Bench, p_p0: float, p_n0: float, t_p0: float, t_n0: float) -> np.ndarray:
-    """Pack the bench and the temperature law's references into the kernel's vector.
+def pack(bench: Bench, t_p0: float, t_n0: float) -> np.ndarray:
+    """Pack the bench and the chambers' initial temperatures [K] into the kernel's vector.
 
     The chamber temperatures follow the corrected polytropic law
-    ``T_X = T_X0 (p_X / p_X0)^((k - 1) / k)`` from the initial state (p_X0, T_X0).
+    ``T_X = T_X0 (p_X / p_X0)^((k - 1) / k)`` from the initial state (p_X0, T_X0), as
+    T_X0 theta_X^2 with theta_X integrated from 1 (layout.TH_X).
     """
     c, fr, va, fl, su = bench.cylinder, bench.friction, bench.valve, bench.flow, bench.supply
     P = np.zeros(NP)
@@ -57,16 +56,14 @@ def pack(bench: Bench, p_p0: float, p_n0: float, t_p0: float, t_n0: float) -> np
     P[RESTITUTION] = bench.end_stops.restitution
     P[KAPPA] = bench.air.polytropic_index
     P[GAS_R] = bench.air.gas_constant
-    P[T_SUPPLY] = su.supply_temperature
     P[P_SUPPLY], P[P_EXHAUST] = su.supply_pressure, su.exhaust_pressure
     P[A11], P[A12], P[A13] = va.coefficients()
     P[U_MAX] = va.command_limit
     P[C_MAX] = fl.max_conductance
     P[C_LEAK] = fl.leak_fraction * fl.max_conductance
-    P[B_CR], P[R_LAM] = fl.critical_ratio, fl.laminar_ratio
-    P[RHO_0], P[T_REF] = fl.reference_density, fl.reference_temperature
+    P[B_CR] = fl.critical_ratio
+    P[RHO_0] = fl.reference_density
     P[FLOW_TABLE] = 0.0
-    P[P_REF_P], P[P_REF_N] = p_p0, p_n0
     P[T_REF_P], P[T_REF_N] = t_p0, t_n0
     P[T_EXP] = (bench.air.polytropic_index - 1.0) / bench.air.polytropic_index
     # sqrt(T_0 / T) factors of the flow: supply air, and each chamber at its reference
@@ -359,7 +356,7 @@ def characteristic(bench: Bench) -> "Callable":
     This is what a test bench measures when it holds the spool at u [V] and the outlet
     at p [Pa]; the identification of the control model samples it.
     """
-    P = pack(bench, 1e5, 1e5, bench.supply.supply_temperature, bench.supply.supply_temperature)
+    P = pack(bench, bench.supply.supply_temperature, bench.supply.supply_temperature)
     root_s = math.sqrt(bench.flow.reference_temperature / bench.supply.supply_temperature)
 
     def q_m(u, p):
