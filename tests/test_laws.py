@@ -49,7 +49,7 @@ def test_bad_law_settings_are_refused(tmp_path, extra, match):
     with pytest.raises(pd.ParameterError, match=r"controller.position_law = 'fuzzy': must be one of"):
         load_scenario(path)
     path.write_text(text.replace('phi = "0.5 m/s^2"', 'phi = "-1 m/s^2"'))
-    with pytest.raises(pd.ParameterError, match=r"controller.phi = -1.0: must be > 0"):
+    with pytest.raises(pd.ParameterError, match=r"controller.phi = -1 m/s\^2: outside the allowed range \(0, "):
         run_scenario(load_scenario(path))
 
 

@@ -19,10 +19,10 @@ The public API, by step of an experiment:
 """
 
 from .control.base import Controller, Measurement, Reference
-from .control.laws import (Backstepping, PIDFeedforward, PositionTracking, PressureRegulation,
-                           SlidingMode, SuperTwisting, SwitchingSupervisor)
+from .control.laws import (Backstepping, PIDFeedforward, PositionGains, PositionTracking,
+                           SlidingMode, SuperTwisting)
 from .control.model import ControlModel, IdentificationError, identify
-from .control.position import PositionGains
+from .control.supervisors import PressureRegulation, SwitchingSupervisor
 from .errors import ParameterError, SimulationError
 from .metrics import MetricOptions, compute_metrics
 from .params import Bench, default_bench

@@ -12,6 +12,7 @@ versions left unused for 30 days are removed.
 
 import hashlib
 import os
+import warnings
 from pathlib import Path
 
 import numba
@@ -44,6 +45,13 @@ def _prune(current: str, max_age_days: float = 30.0) -> None:
         except OSError:
             pass
 
+
+# A record with more slots is passed where a kernel was compiled for a record whose slots
+# are its prefix (the plant's record with or without a flow plug-in's slots, a supervisor's
+# record beyond the pressure gains): numba checks that the shared slots have the same
+# offsets and reuses the code, which is what we want; it warns that this is experimental.
+warnings.filterwarnings("ignore", message=r".*has been considered a subtype of Record",
+                        category=numba.NumbaExperimentalFeatureWarning)
 
 if not os.environ.get("NUMBA_CACHE_DIR"):
     numba.config.CACHE_DIR = _cache_dir()

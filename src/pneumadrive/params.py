@@ -44,7 +44,7 @@ class _Section:
             m = f.metadata
             name = f"{self.section}.{f.name}"
             value = getattr(self, f.name)
-            if "unit" not in m:
+            if "unit" not in m or (value is None and f.default is None):
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ParameterError(f"{name} = {value!r}: expected a number in {m['unit']}")

@@ -10,14 +10,15 @@ to the scenario) or ``"default"``.
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
-from .control.laws import POSITION_LAWS, PositionTracking, SwitchingSupervisor
+from .control.laws import POSITION_LAWS, PositionGains
 from .control.model import ControlModel, identify
-from .control.position import PositionGains
+from .control.supervisors import SwitchingParams, SwitchingSupervisor
 from .errors import ParameterError
 from .metrics import MetricOptions, compute_metrics
 from .params import Bench, default_bench
@@ -28,21 +29,6 @@ from .trajectory import Trajectory
 from .units import parse_quantity
 
 LAWS = ("position", "switching")
-# gains of the other position laws, with their units (PID's k_p is a valve gain [V/m],
-# distinct from the pressure law's k_p: under "pid" the pressure gains are k_pp, k_pn)
-LAW_GAINS = {
-    "linearising": set(),
-    "backstepping": {"c1", "c2", "c3"},
-    "sliding": {"lam", "k", "phi", "eta"},
-    "supertwisting": {"lam", "alpha", "beta"},
-    "pid": {"k_pid_p", "k_pid_i", "k_pid_d", "k_fv", "k_fa"},
-}
-_GAIN_UNITS = {"c1": "1/s", "c2": "1/s", "c3": "1/s", "lam": "1/s", "k": "m/s^3",
-               "phi": "m/s^2", "eta": "1/s", "alpha": "1", "beta": "1",
-               "k_pid_p": "V/m", "k_pid_i": "V/(m s)", "k_pid_d": "V s/m", "k_fv": "V s/m",
-               "k_fa": "V s^2/m"}
-_PID_NAMES = {"k_pid_p": "k_p", "k_pid_i": "k_i", "k_pid_d": "k_d", "k_fv": "k_fv",
-              "k_fa": "k_fa"}
 _TOP = {"name", "title", "description", "bench", "controller", "trajectory", "simulation",
         "identification", "metrics", "initial", "paper", "sensors"}
 CHAINS = ("bench", "ideal")
@@ -130,24 +116,29 @@ def _parse(data: dict, base: Path, stem: str) -> Scenario:
     if "trajectory" not in data:
         raise ParameterError("[trajectory]: missing table")
     traj = Trajectory.from_dict(data["trajectory"], half_stroke=bench.cylinder.stroke / 2)
-    ctrl = _table(data, "controller", {"law", "position_law", "k_y", "k_v", "k_a", "poles",
-                                       "k_p", "k_n", "eps1", "eps2", "eps_back"}
-                  | set().union(*LAW_GAINS.values()), "")
+    ctrl = data.get("controller", {})
+    if not isinstance(ctrl, dict):
+        raise ParameterError("[controller]: expected a table")
     if ctrl.get("law") not in LAWS:
         raise ParameterError(f"controller.law = {ctrl.get('law')!r}: must be one of {LAWS}")
     position_law = ctrl.get("position_law", "linearising")
     if position_law not in POSITION_LAWS:
         raise ParameterError(f"controller.position_law = {position_law!r}: must be one of "
                              f"{tuple(POSITION_LAWS)}")
-    others = {k for k in ctrl if k in set().union(*LAW_GAINS.values())} - LAW_GAINS[position_law]
-    if position_law != "linearising":
-        others |= {k for k in ("k_y", "k_v", "k_a", "poles") if k in ctrl}
-    if ctrl.get("law") == "position":
-        others |= {k for k in ("k_p", "k_n", "eps1", "eps2", "eps_back") if k in ctrl}
-    others = sorted(others)
-    if others:
-        raise ParameterError(f"controller.{others[0]}: not a gain of position_law = "
-                             f"{position_law!r} with law = {ctrl['law']!r}")
+    allowed = {"law", "position_law"} | set(_law_keys(position_law))
+    if position_law == "linearising":
+        allowed.add("poles")
+    if ctrl["law"] == "switching":
+        allowed |= _SWITCHING_KEYS
+    every = {"poles"} | _SWITCHING_KEYS | {k for name in POSITION_LAWS for k in _law_keys(name)}
+    for key in sorted(ctrl):
+        if key in allowed:
+            continue
+        if key in every:
+            raise ParameterError(f"controller.{key}: not a gain of position_law = "
+                                 f"{position_law!r} with law = {ctrl['law']!r}")
+        raise ParameterError(f"controller.{key}: unknown key; allowed: "
+                             f"{', '.join(sorted(allowed))}")
     sim = _table(data, "simulation", {"sample_time", "substeps"}, "")
     ident = _table(data, "identification", {"u_step", "pressures"}, "")
     met = _table(data, "metrics", {"settling_time", "detect_speed", "detect_still"}, "")
@@ -205,36 +196,38 @@ def _sensors(table) -> SensorChain:
     return SensorChain.from_dict(table)
 
 
+_SWITCHING_KEYS = {f.name for f in dataclasses.fields(SwitchingParams)}
+
+
+def _law_keys(name: str) -> dict[str, str]:
+    """A law's keys in a scenario file -> its gains' field names."""
+    gains = POSITION_LAWS[name].plugin.extra["gains"]
+    names = {f.name for f in dataclasses.fields(gains) if "unit" in f.metadata}
+    keys = {k: v for k, v in gains.aliases.items() if v in names}
+    keys.update({n: n for n in names if n not in keys.values()})
+    return keys
+
+
 def build_controller(scn: Scenario, model: ControlModel):
     """The scenario's controller, on the identified model."""
     c = scn.controller
+    name = c.get("position_law", "linearising")
+    cls = POSITION_LAWS[name]
+    keys = _law_keys(name)
+    gains_cls = cls.plugin.extra["gains"]
     if "poles" in c:
         if any(k in c for k in ("k_y", "k_v", "k_a")):
             raise ParameterError("controller: give either poles or k_y, k_v, k_a, not both")
         gains = PositionGains.from_poles([parse_quantity("controller.poles", p, "1/s")
                                           for p in c["poles"]])
     else:
-        gains = PositionGains(
-            k_y=parse_quantity("controller.k_y", c.get("k_y", 96000.0), "1/s^3"),
-            k_v=parse_quantity("controller.k_v", c.get("k_v", 6800.0), "1/s^2"),
-            k_a=parse_quantity("controller.k_a", c.get("k_a", 150.0), "1/s"))
-    name = c.get("position_law", "linearising")
-    if name == "linearising":
-        position = PositionTracking(scn.bench, model, gains)
-    else:
-        kwargs = {_PID_NAMES.get(k, k): parse_quantity(f"controller.{k}", c[k], _GAIN_UNITS[k])
-                  for k in LAW_GAINS[name] if k in c}
-        position = POSITION_LAWS[name](scn.bench, model, sample_time=scn.sample_time, **kwargs)
+        gains = gains_cls.from_dict({keys[k]: c[k] for k in keys if k in c})
+    position = cls(scn.bench, model, gains, sample_time=scn.sample_time)
     if c["law"] == "position":
         return position
-    return SwitchingSupervisor(
-        position,
-        k_p=parse_quantity("controller.k_p", c.get("k_p", 300.0), "1/s"),
-        k_n=parse_quantity("controller.k_n", c.get("k_n", 300.0), "1/s"),
-        eps1=parse_quantity("controller.eps1", c.get("eps1", 0.3e-3), "m"),
-        eps2=parse_quantity("controller.eps2", c.get("eps2", 3e-3), "m/s"),
-        eps_back=(parse_quantity("controller.eps_back", c["eps_back"], "m")
-                  if "eps_back" in c else None))
+    params = SwitchingParams.from_dict({k: c[k] for k in _SWITCHING_KEYS if k in c})
+    return SwitchingSupervisor(position, **{f.name: getattr(params, f.name)
+                                            for f in dataclasses.fields(params)})
 
 
 @dataclass(frozen=True)

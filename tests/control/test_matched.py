@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from pneumadrive.control.base import Measurement, Reference
-from pneumadrive.control.laws import PositionTracking, PressureRegulation
+from pneumadrive.control.laws import PositionGains, PositionTracking
+from pneumadrive.control.supervisors import PressureRegulation
 from pneumadrive.control.model import identify
-from pneumadrive.control.position import PositionGains
 
 TS = 1e-4
 

@@ -6,7 +6,7 @@ import pytest
 
 import pneumadrive as pd
 from pneumadrive.scenario import load_scenario, run_scenario
-from pneumadrive.sensing.sensors import (NM, V_FILTER, SensorChain, adc, measure, noise_table,
+from pneumadrive.sensing.sensors import (SENSOR_MEMORY, SensorChain, adc, measure, noise_table,
                                          pack_sensors, potentiometer, start_velocity_stage,
                                          velocity_stage)
 
@@ -19,7 +19,7 @@ def _chain(**kw):
 
 def _readings(chain, S, y, v, p_p, p_n, n=4000):
     noise = noise_table(chain, n)
-    mem = np.zeros(NM)
+    mem = SENSOR_MEMORY.zeros()
     start_velocity_stage(S, mem, y, v)
     return np.array([measure(S, mem, noise, k, y, v, 0.0, p_p, p_n) for k in range(n)])
 
@@ -55,7 +55,7 @@ def test_pressure_bow_and_hysteresis():
     assert reading[4] - 1e5 == pytest.approx(5e-4 * fs * 4 * (1 / 7) * (6 / 7), abs=0.1)
     # hysteresis: a play of 0.05 % of full scale between rising and falling pressures
     chain, S = _chain(pressure_precision=0.0, pressure_nonlinearity=0.0, adc_bits=24.0)
-    mem, noise = np.zeros(NM), np.zeros((4, 1))
+    mem, noise = SENSOR_MEMORY.zeros(), np.zeros((4, 1))
     sweep = [1e5, 2e5, 3e5, 2e5, 1e5]
     out = [measure(S, mem, noise, 0, 0.0, 0.0, 0.0, p, 1e5)[3] for p in sweep]
     rising, falling = out[1], out[3]
@@ -72,13 +72,13 @@ def test_potentiometer_linearity_error():
 
 def test_velocity_stage_is_a_first_order_low_pass():
     chain, S = _chain(position_linearity=0.0, velocity_cutoff=50.0)
-    mem = np.zeros(NM)
+    mem = SENSOR_MEMORY.zeros()
     start_velocity_stage(S, mem, 0.0, 0.0)
     h = TS / 2
     out = []
     for k in range(200):  # a velocity step of 0.1 m/s at t = 0
         velocity_stage(S, mem, 0.0, 0.1)
-        out.append(mem[V_FILTER])
+        out.append(float(mem["v_filter"]))
     w = 2 * np.pi * 50.0
     # the input ramps from 0 to 0.1 over the first step (first-order hold), then holds:
     # x(t) = 0.1 [1 - (exp(w h) - 1) / (w h) exp(-w t)] for t >= h, in closed form
@@ -90,7 +90,7 @@ def test_velocity_stage_is_a_first_order_low_pass():
 
 def test_ideal_sensors_give_the_exact_states():
     S = pack_sensors(SensorChain.ideal_sensors(), STROKE, TS, 2)
-    assert measure(S, np.zeros(NM), np.zeros((4, 1)), 0, 0.1, 0.2, 0.3, 4e5, 5e5) == (
+    assert measure(S, SENSOR_MEMORY.zeros(), np.zeros((4, 1)), 0, 0.1, 0.2, 0.3, 4e5, 5e5) == (
         0.1, 0.2, 0.3, 4e5, 5e5)
 
 

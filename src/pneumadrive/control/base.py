@@ -12,8 +12,9 @@ A controller is an object with
 ``measurement`` is a :class:`Measurement` (what the sensors give), ``reference`` a
 :class:`Reference` (the desired trajectory at t). A controller may also offer
 ``monitor() -> (mode, p_P_d, p_N_d)`` (its mode and pressure references, recorded in
-the Result) and ``compiled() -> ndarray`` (the packed vector of a built-in law, which
-then runs inside the compiled loop; the Python ``step`` gives the same commands).
+the Result) and ``compiled()`` (the plug-ins and records of a built-in law, which then runs inside the
+compiled loop; its Python ``step`` calls the same compiled kernels and gives the same
+commands).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
+from ..layout import Record, Slot
 from ..params import Bench
 from .model import DEGREE, ControlModel
 
@@ -52,42 +54,47 @@ class Controller(Protocol):
     def step(self, t: float, measurement: Measurement, reference: Reference) -> tuple[float, float]: ...
 
 
-# --- the packed vector of the built-in laws -------------------------------------------
-(KRT, AREA_P, AREA_N, VDEAD_P, VDEAD_N, HALF_STROKE, MASS, VISCOUS, F_EXT, U_LIMIT, GAS_RT,
- K_Y, K_V, K_A, K_P, K_N, EPS_1, EPS_2, EPS_BACK, LAW, SUPERVISED, P_LOW, P_HIGH,
- G1, G2, G3, G4, G5, TS_C) = range(29)
-PHI = 29
-PSI_POS = PHI + DEGREE + 1
-PSI_NEG = PSI_POS + DEGREE + 1
-NC = PSI_NEG + DEGREE + 1
+# --- the records the compiled laws read -------------------------------------------------
+MODEL = Record("control model", (
+    Slot("krt", "J/kg", "k r T_S"),
+    Slot("gas_rt", "J/kg", "r T_S"),
+    Slot("area_p", "m^2", "S_P"),
+    Slot("area_n", "m^2", "S_N"),
+    Slot("vdead_p", "m^3", "V_DP"),
+    Slot("vdead_n", "m^3", "V_DN"),
+    Slot("half_stroke", "m", "l / 2"),
+    Slot("mass", "kg", "M"),
+    Slot("viscous", "N s/m", "b"),
+    Slot("f_ext", "N", "F_ext"),
+    Slot("u_limit", "V", "command limit"),
+    Slot("p_low", "Pa", "the fitted pressure domain's low end (P_E)"),
+    Slot("p_high", "Pa", "its high end (P_S)"),
+    Slot("phi", "kg/s", "phi(s), highest power first", shape=(DEGREE + 1,)),
+    Slot("psi_pos", "kg/(s V)", "psi+(s)", shape=(DEGREE + 1,)),
+    Slot("psi_neg", "kg/(s V)", "psi-(s)", shape=(DEGREE + 1,)),
+))
 
-# position laws: G1..G5 are the gains of the laws other than the linearising one
-LAW_NONE, LAW_LINEARISING, LAW_BACKSTEPPING, LAW_SLIDING, LAW_SUPERTWISTING, LAW_PID = range(6)
-# the controller's state: mode, the held pressures, and the integrator of a law
-MEM_MODE, MEM_P_P, MEM_P_N, MEM_I0 = range(4)
-NMEM = 4
+# the supervisor's state, recorded as ctrl_mode, p_P_d, p_N_d
+SUPERVISOR_MEMORY = Record("supervisor memory", (
+    Slot("mode", "1", "MODE_POSITION or MODE_PRESSURE", kind="i8"),
+    Slot("p_p_d", "Pa", "pressure reference of chamber P (held)"),
+    Slot("p_n_d", "Pa", "pressure reference of chamber N (held)"),
+))
 # controller modes, recorded as ``ctrl_mode``
 MODE_POSITION, MODE_PRESSURE = 0, 1
 
 
-def pack_model(bench: Bench, model: ControlModel) -> np.ndarray:
+def pack_model(bench: Bench, model: ControlModel) -> np.void:
     """The controller's knowledge of the bench: geometry, mass, air, and the flow model.
 
     Friction is neglected and T_P = T_N = T_S (Section 2.2 of the paper).
     """
-    C = np.zeros(NC)
     c = bench.cylinder
-    C[KRT] = bench.air.polytropic_index * bench.air.gas_constant * bench.supply.supply_temperature
-    C[GAS_RT] = bench.air.gas_constant * bench.supply.supply_temperature
-    C[AREA_P], C[AREA_N] = c.area_p, c.area_n
-    C[VDEAD_P], C[VDEAD_N] = c.dead_volume_p, c.dead_volume_n
-    C[HALF_STROKE] = c.stroke / 2
-    C[MASS] = bench.load.mass
-    C[VISCOUS] = bench.load.viscous_friction
-    C[F_EXT] = bench.external_force
-    C[U_LIMIT] = bench.valve.command_limit
-    C[P_LOW], C[P_HIGH] = model.p_low, model.p_high
-    C[PHI:PSI_POS] = model.phi
-    C[PSI_POS:PSI_NEG] = model.psi_pos
-    C[PSI_NEG:NC] = model.psi_neg
-    return C
+    return MODEL.pack(
+        krt=bench.air.polytropic_index * bench.air.gas_constant * bench.supply.supply_temperature,
+        gas_rt=bench.air.gas_constant * bench.supply.supply_temperature,
+        area_p=c.area_p, area_n=c.area_n, vdead_p=c.dead_volume_p, vdead_n=c.dead_volume_n,
+        half_stroke=c.stroke / 2, mass=bench.load.mass, viscous=bench.load.viscous_friction,
+        f_ext=bench.external_force, u_limit=bench.valve.command_limit,
+        p_low=model.p_low, p_high=model.p_high,
+        phi=model.phi, psi_pos=model.psi_pos, psi_neg=model.psi_neg)

@@ -1,32 +1,30 @@
-"""Compiled evaluation of the control model's phi and psi from the packed vector."""
+"""Compiled evaluation of the control model's phi and psi from its record (Eq. 6)."""
 
 from .._compile import kernel
-from .base import P_HIGH, P_LOW, PHI, PSI_NEG, PSI_POS
-from .model import DEGREE
 
 
 @kernel
-def _poly(C, at, s):
+def _poly(c, s):
     acc = 0.0
-    for i in range(DEGREE + 1):
-        acc = acc * s + C[at + i]
+    for i in range(c.shape[0]):
+        acc = acc * s + c[i]
     return acc
 
 
 @kernel
-def _normalised(C, p):
+def _normalised(M, p):
     # the polynomials are trusted on the fitted domain only
-    s = (p - C[P_LOW]) / (C[P_HIGH] - C[P_LOW])
+    s = (p - M.p_low) / (M.p_high - M.p_low)
     return min(max(s, 0.0), 1.0)
 
 
 @kernel
-def leakage(C, p):
+def leakage(M, p):
     """phi(p) [kg/s]."""
-    return _poly(C, PHI, _normalised(C, p))
+    return _poly(M.phi, _normalised(M, p))
 
 
 @kernel
-def gain(C, p, sign):
+def gain(M, p, sign):
     """psi(p, sgn u) [kg/(s V)]: psi+ for sign > 0, else psi-."""
-    return _poly(C, PSI_POS if sign > 0 else PSI_NEG, _normalised(C, p))
+    return _poly(M.psi_pos if sign > 0 else M.psi_neg, _normalised(M, p))

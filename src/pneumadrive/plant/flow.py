@@ -1,6 +1,6 @@
 """Flow stage of a three-way servodistributor: the static characteristic q_m(u, p).
 
-Two forms (PHYSICS.md section 2): the analytic map, a supply orifice and an exhaust
+Two forms, two flow plug-ins (MODEL.md section 2.2): the analytic map, a supply orifice and an exhaust
 orifice of ISO 6358 sonic conductance opened by the spool, with leakage; and a measured
 map read from a CSV file (u [V] x p [Pa] grid -> q_m [kg/s]) interpolated bilinearly.
 q_m > 0 fills the chamber.
@@ -18,8 +18,8 @@ import numpy as np
 
 from .._compile import kernel
 from ..errors import ParameterError
-from .layout import (B_CR, C_LEAK, C_MAX, FLOW_TABLE, INV_SPAN, INV_U_MAX, LAM_SLOPE,
-                     P_EXHAUST, P_SUPPLY, R_EDGE, RHO_0, ROOT_SUPPLY)
+from ..layout import Slot
+from ..plugins import PlugIn, register
 
 
 @kernel
@@ -65,29 +65,29 @@ def orifice(conductance, p_a, root_a, p_b, root_b, rho_0, law):
 def analytic_flow(u, p, root_t, P):
     """q_m [kg/s] into a chamber at pressure p [Pa], spool at u [V]; root_t = sqrt(T_0 / T)
     of the chamber's air (the supply and the atmosphere are at T_S)."""
-    opening = u * P[INV_U_MAX]
-    span = P[C_MAX] - P[C_LEAK]
-    c_in = P[C_LEAK] + span * min(max(opening, 0.0), 1.0)
-    c_out = P[C_LEAK] + span * min(max(-opening, 0.0), 1.0)
-    root_s = P[ROOT_SUPPLY]
-    law = (P[B_CR], P[INV_SPAN], P[R_EDGE], P[LAM_SLOPE])
-    q_in = orifice(c_in, P[P_SUPPLY], root_s, p, root_t, P[RHO_0], law)
-    q_out = orifice(c_out, p, root_t, P[P_EXHAUST], root_s, P[RHO_0], law)
+    opening = u * P.inv_u_max
+    span = P.c_max - P.c_leak
+    c_in = P.c_leak + span * min(max(opening, 0.0), 1.0)
+    c_out = P.c_leak + span * min(max(-opening, 0.0), 1.0)
+    root_s = P.root_supply
+    law = (P.b_cr, P.inv_span, P.r_edge, P.lam_slope)
+    q_in = orifice(c_in, P.p_supply, root_s, p, root_t, P.rho_0, law)
+    q_out = orifice(c_out, p, root_t, P.p_exhaust, root_s, P.rho_0, law)
     return q_in - q_out
 
 
 @kernel
-def _cell(P, start, n, value):
-    """Index i of the grid cell [g[i], g[i+1]] holding value, g = P[start:start + n]
+def _cell(T, start, n, value):
+    """Index i of the grid cell [g[i], g[i+1]] holding value, g = T[start:start + n]
     (the edge cells extrapolate)."""
-    if value <= P[start]:
+    if value <= T[start]:
         return 0
-    if value >= P[start + n - 1]:
+    if value >= T[start + n - 1]:
         return n - 2
     lo, hi = 0, n - 1
     while hi - lo > 1:
         mid = (lo + hi) // 2
-        if P[start + mid] <= value:
+        if T[start + mid] <= value:
             lo = mid
         else:
             hi = mid
@@ -95,36 +95,40 @@ def _cell(P, start, n, value):
 
 
 @kernel
-def table_flow(u, p, P, at):
-    """Bilinear interpolation of a measured map packed in P from index ``at``.
-
-    The packing is [n_u, n_p, u grid, p grid, q row-major (u, p)] (see :func:`pack_table`);
-    u is clamped to the grid, p extrapolates linearly.
-    """
-    n_u = int(P[at])
-    n_p = int(P[at + 1])
-    gu = at + 2
+def table_flow(u, p, T):
+    """Bilinear interpolation of a measured map packed in T (see :func:`pack_table`:
+    [n_u, n_p, u grid, p grid, q row-major (u, p)]); u is clamped to the grid, p
+    extrapolates linearly."""
+    n_u = int(T[0])
+    n_p = int(T[1])
+    gu = 2
     gp = gu + n_u
     gq = gp + n_p
-    u = min(max(u, P[gu]), P[gu + n_u - 1])
-    i = _cell(P, gu, n_u, u)
-    j = _cell(P, gp, n_p, p)
-    su = (u - P[gu + i]) / (P[gu + i + 1] - P[gu + i])
-    sp = (p - P[gp + j]) / (P[gp + j + 1] - P[gp + j])
+    u = min(max(u, T[gu]), T[gu + n_u - 1])
+    i = _cell(T, gu, n_u, u)
+    j = _cell(T, gp, n_p, p)
+    su = (u - T[gu + i]) / (T[gu + i + 1] - T[gu + i])
+    sp = (p - T[gp + j]) / (T[gp + j + 1] - T[gp + j])
     r0 = gq + i * n_p + j
     r1 = r0 + n_p
-    q0 = P[r0] + sp * (P[r0 + 1] - P[r0])
-    q1 = P[r1] + sp * (P[r1 + 1] - P[r1])
+    q0 = T[r0] + sp * (T[r0 + 1] - T[r0])
+    q1 = T[r1] + sp * (T[r1 + 1] - T[r1])
     return q0 + su * (q1 - q0)
 
 
+# --- the flow plug-ins' kernels: q_m(u, p) with the chamber's root_t = sqrt(T_0 / T), the
+# packed plant P and its table T (empty unless a measured map is used) ----------------
+
 @kernel
-def valve_flow(u, p, root_t, P):
-    """The plant's flow stage: the measured map when one is packed, else the analytic one
-    (root_t = sqrt(T_0 / T) of the chamber's air)."""
-    if P[FLOW_TABLE] > 0.0:
-        return table_flow(u, p, P, int(P[FLOW_TABLE]))
+def iso6358_rate(u, p, root_t, P, T):
+    """The analytic map (two ISO 6358 orifices with leakage)."""
     return analytic_flow(u, p, root_t, P)
+
+
+@kernel
+def table_rate(u, p, root_t, P, T):
+    """The measured map, as measured (no temperature correction)."""
+    return table_flow(u, p, T)
 
 
 def pack_table(u: np.ndarray, p: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -161,7 +165,7 @@ class FlowMap:
         u_b, p_b = np.broadcast_arrays(np.asarray(u, float), np.asarray(p, float))
         out = np.empty(u_b.shape)
         for idx in np.ndindex(u_b.shape):
-            out[idx] = table_flow(u_b[idx], p_b[idx], packed, 0)
+            out[idx] = table_flow(u_b[idx], p_b[idx], packed)
         return out
 
     @classmethod
@@ -218,3 +222,43 @@ class FlowMap:
             for i, u in enumerate(self.u):
                 for j, p in enumerate(self.p):
                     w.writerow([repr(float(u)), repr(float(p)), repr(float(self.q[i, j]))])
+
+
+def _pack_iso6358(bench) -> dict:
+    fl, su = bench.flow, bench.supply
+    _, inv_span, r_edge, lam_slope = flow_law(fl.critical_ratio, fl.laminar_ratio)
+    return {"c_max": fl.max_conductance, "c_leak": fl.leak_fraction * fl.max_conductance,
+            "b_cr": fl.critical_ratio, "rho_0": fl.reference_density,
+            "root_supply": math.sqrt(fl.reference_temperature / su.supply_temperature),
+            "inv_span": inv_span, "r_edge": r_edge, "lam_slope": lam_slope}
+
+
+ISO6358 = register(PlugIn(
+    role="flow", name="iso6358", module=__name__, kernels={"flow_rate": "iso6358_rate"},
+    slots=(Slot("c_max", "m^3/(s Pa)", "sonic conductance of a full opening"),
+           Slot("c_leak", "m^3/(s Pa)", "sonic conductance of the closed spool's leakage"),
+           Slot("b_cr", "1", "critical pressure ratio"),
+           Slot("rho_0", "kg/m^3", "ISO 6358 reference density"),
+           Slot("root_supply", "1", "sqrt(T_0 / T_S): the supply air's temperature factor"),
+           Slot("inv_span", "1", "1 / (1 - b_cr)"),
+           Slot("r_edge", "1", "1 - laminar ratio: where Phi turns linear"),
+           Slot("lam_slope", "1", "Phi(r_edge) / laminar ratio")),
+    pack=_pack_iso6358, doc="supply and exhaust ISO 6358 orifices with leakage"))
+
+TABLE = register(PlugIn(
+    role="flow", name="table", module=__name__, kernels={"flow_rate": "table_rate"},
+    pack=lambda bench: {}, doc="a measured map q_m(u, p), bilinear"))
+
+
+def flow_plugin(bench) -> PlugIn:
+    """The flow stage of a bench: its measured map if it names one, else the analytic map."""
+    return TABLE if bench.flow.map_file is not None else ISO6358
+
+
+def flow_table(bench) -> np.ndarray:
+    """The packed measured map of a bench (an empty array for the analytic map)."""
+    path = bench.map_path()
+    if path is None:
+        return np.zeros(0)
+    m = FlowMap.from_csv(path)
+    return pack_table(m.u, m.p, m.q)

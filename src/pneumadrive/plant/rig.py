@@ -16,7 +16,7 @@ import numpy as np
 from ..errors import ParameterError, SimulationError
 from ..params import Friction
 from ..result import Event, Result
-from .friction import mode_at_rest, resting_friction, sliding_friction
+from .friction.stick import mode_at_rest, resting_friction, sliding_friction
 
 EVENT_TIME_TOL = 1e-13
 

@@ -29,6 +29,7 @@ import numpy as np
 
 from .._compile import kernel
 from ..errors import ParameterError
+from ..layout import Record, Slot
 from ..params import _q, _Section
 from .differentiator import levant1, levant2
 
@@ -83,46 +84,74 @@ class SensorChain(_Section):
         return dataclasses.replace(self, seed=seed)
 
 
-# packed vector of the chain
-(IDEAL, STEP_P, FS_P, SIGMA_P, NL_P, HYST_P, Y_LOW, Y_RANGE, STEP_Y, SIGMA_Y, LIN_Y, V_RANGE,
- STEP_V, SIGMA_V, METHOD, LIP, TAU, DECAY, RAMP, K1, K2, K3) = range(22)
-NS = 22
-# sensor memory: hysteresis outputs, differentiator states, started flag, the analogue
-# velocity stage's output [m/s] and its last input
-H_P, H_N, Z0, Z1, Z2, STARTED, V_FILTER, V_INPUT = range(8)
-NM = 8
+# the chain as the kernels read it, and its memory
+SENSORS = Record("sensors", (
+    Slot("ideal", "1", "exact states, sampled", kind="?"),
+    Slot("step_p", "Pa", "pressure A/D step"),
+    Slot("fs_p", "Pa", "pressure full scale"),
+    Slot("sigma_p", "Pa", "pressure noise standard deviation"),
+    Slot("nl_p", "Pa", "pressure bow at mid-scale"),
+    Slot("hyst_p", "Pa", "pressure hysteresis width"),
+    Slot("y_low", "m", "potentiometer range's low end"),
+    Slot("y_range", "m", "potentiometer range"),
+    Slot("step_y", "m", "position A/D step"),
+    Slot("sigma_y", "m", "position noise standard deviation"),
+    Slot("lin_y", "1", "linearity error, fraction of the range"),
+    Slot("v_range", "m/s", "velocity channel's range (+-)"),
+    Slot("step_v", "m/s", "velocity A/D step"),
+    Slot("sigma_v", "m/s", "velocity noise standard deviation"),
+    Slot("second_order", "1", "Levant's second-order form on the position", kind="?"),
+    Slot("lip", "m/s^3", "Levant's L"),
+    Slot("tau", "s", "the differentiator's sample time"),
+    Slot("decay", "1", "exp(-w h) of the analogue velocity filter over a step"),
+    Slot("ramp", "1", "its first-order-hold term"),
+    Slot("k1", "1", "Levant's first gain"),
+    Slot("k2", "1", "Levant's second gain"),
+    Slot("k3", "1", "Levant's third gain (second order)"),
+))
+SENSOR_MEMORY = Record("sensor memory", (
+    Slot("h_p", "Pa", "hysteresis output, chamber P"),
+    Slot("h_n", "Pa", "hysteresis output, chamber N"),
+    Slot("z0", "1", "differentiator state 0"),
+    Slot("z1", "1", "differentiator state 1"),
+    Slot("z2", "1", "differentiator state 2"),
+    Slot("started", "1", "the chain has measured once", kind="?"),
+    Slot("v_filter", "m/s", "the analogue velocity stage's output"),
+    Slot("v_input", "m/s", "its last input"),
+))
 
 
 def pack_sensors(chain: SensorChain, stroke: float, sample_time: float,
-                 substeps: int) -> np.ndarray:
+                 substeps: int) -> np.void:
     """The chain as the kernels read it; ``substeps`` steps per sample advance the
     analogue velocity stage."""
     levels = 2.0 ** chain.adc_bits - 1.0
-    S = np.zeros(NS)
-    S[IDEAL] = 1.0 if chain.ideal else 0.0
-    S[FS_P] = chain.pressure_full_scale
-    S[STEP_P] = chain.pressure_full_scale / levels
-    S[SIGMA_P] = chain.pressure_precision / 3.0
-    S[NL_P] = chain.pressure_nonlinearity * chain.pressure_full_scale
-    S[HYST_P] = chain.pressure_hysteresis * chain.pressure_full_scale
-    S[Y_LOW], S[Y_RANGE] = -stroke / 2.0, stroke
-    S[STEP_Y] = stroke / levels
-    S[SIGMA_Y] = chain.position_precision / 3.0
-    S[LIN_Y] = chain.position_linearity
-    S[V_RANGE] = chain.velocity_range
-    S[STEP_V] = 2.0 * chain.velocity_range / levels
-    S[SIGMA_V] = chain.velocity_noise
-    S[METHOD] = float(METHODS.index(chain.acceleration))
-    S[LIP] = chain.lipschitz
-    if chain.acceleration == "levant1":
-        S[K1], S[K2] = chain.levant1_gain_1, chain.levant1_gain_2
-    else:
-        S[K1], S[K2], S[K3] = chain.levant2_gain_1, chain.levant2_gain_2, chain.levant2_gain_3
-    S[TAU] = sample_time
+    second = chain.acceleration == "levant2"
     w_h = 2.0 * math.pi * chain.velocity_cutoff * sample_time / substeps
-    S[DECAY] = math.exp(-w_h)
-    S[RAMP] = 1.0 - (1.0 - S[DECAY]) / w_h
-    return S
+    decay = math.exp(-w_h)
+    return SENSORS.pack(
+        ideal=chain.ideal,
+        fs_p=chain.pressure_full_scale,
+        step_p=chain.pressure_full_scale / levels,
+        sigma_p=chain.pressure_precision / 3.0,
+        nl_p=chain.pressure_nonlinearity * chain.pressure_full_scale,
+        hyst_p=chain.pressure_hysteresis * chain.pressure_full_scale,
+        y_low=-stroke / 2.0, y_range=stroke,
+        step_y=stroke / levels,
+        sigma_y=chain.position_precision / 3.0,
+        lin_y=chain.position_linearity,
+        v_range=chain.velocity_range,
+        step_v=2.0 * chain.velocity_range / levels,
+        sigma_v=chain.velocity_noise,
+        second_order=second,
+        lip=chain.lipschitz,
+        k1=chain.levant2_gain_1 if second else chain.levant1_gain_1,
+        k2=chain.levant2_gain_2 if second else chain.levant1_gain_2,
+        k3=chain.levant2_gain_3 if second else 0.0,
+        tau=sample_time,
+        decay=decay,
+        ramp=1.0 - (1.0 - decay) / w_h,
+    )
 
 
 @kernel
@@ -135,19 +164,19 @@ def adc(value, low, high, step):
 @kernel
 def potentiometer(y, S):
     """The potentiometer's analogue output [m] for the position y (linearity bow)."""
-    s = (y - S[Y_LOW]) / S[Y_RANGE]
-    return y + S[LIN_Y] * S[Y_RANGE] * (8.0 * s * (1.0 - s) - 1.0)
+    s = (y - S.y_low) / S.y_range
+    return y + S.lin_y * S.y_range * (8.0 * s * (1.0 - s) - 1.0)
 
 
 @kernel(inline=True)
-def pressure_sensor(p, memory, which, S, noise):
-    """Measured pressure [Pa]: bow non-linearity, hysteresis (play), noise, A/D."""
-    s = p / S[FS_P]
-    analogue = p + S[NL_P] * 4.0 * s * (1.0 - s)
-    half = 0.5 * S[HYST_P]
-    out = min(max(memory[which], analogue - half), analogue + half)
-    memory[which] = out
-    return adc(out + S[SIGMA_P] * noise, 0.0, S[FS_P], S[STEP_P])
+def pressure_sensor(p, held, S, noise):
+    """(measured pressure [Pa], the play operator's new output): bow non-linearity,
+    hysteresis (a play of the sensor's width around ``held``), noise, A/D."""
+    s = p / S.fs_p
+    analogue = p + S.nl_p * 4.0 * s * (1.0 - s)
+    half = 0.5 * S.hyst_p
+    out = min(max(held, analogue - half), analogue + half)
+    return adc(out + S.sigma_p * noise, 0.0, S.fs_p, S.step_p), out
 
 
 def noise_table(chain: SensorChain, samples: int) -> np.ndarray:
@@ -161,15 +190,15 @@ def noise_table(chain: SensorChain, samples: int) -> np.ndarray:
 @kernel
 def _slope(y, S):
     # d/dy of the potentiometer's output: 1 + the linearity bow's slope
-    s = (y - S[Y_LOW]) / S[Y_RANGE]
-    return 1.0 + 8.0 * S[LIN_Y] * (1.0 - 2.0 * s)
+    s = (y - S.y_low) / S.y_range
+    return 1.0 + 8.0 * S.lin_y * (1.0 - 2.0 * s)
 
 
 @kernel
 def start_velocity_stage(S, memory, y, v):
     """The analogue velocity stage at rest on the initial motion."""
-    memory[V_INPUT] = _slope(y, S) * v
-    memory[V_FILTER] = memory[V_INPUT]
+    memory.v_input = _slope(y, S) * v
+    memory.v_filter = memory.v_input
 
 
 @kernel(inline=True)
@@ -179,13 +208,13 @@ def velocity_stage(S, memory, y, v):
     A first-order low-pass x' = w (u - x) of u = d/dt(potentiometer) = slope(y) v, solved
     exactly for u linear over the step (first-order hold) from its last input.
     """
-    if S[IDEAL] > 0.5:
+    if S.ideal:
         return
-    u0 = memory[V_INPUT]
+    u0 = memory.v_input
     u1 = _slope(y, S) * v
-    a = S[DECAY]
-    memory[V_FILTER] = a * memory[V_FILTER] + (1.0 - a) * u0 + (u1 - u0) * S[RAMP]
-    memory[V_INPUT] = u1
+    a = S.decay
+    memory.v_filter = a * memory.v_filter + (1.0 - a) * u0 + (u1 - u0) * S.ramp
+    memory.v_input = u1
 
 
 @kernel(inline=True)
@@ -195,30 +224,30 @@ def measure(S, memory, noise, k, y, v, acc, p_p, p_n):
     ``memory`` is the chain's state (analogue velocity stage, hysteresis,
     differentiator), updated in place; ``noise[:, k]`` the sample's standard normals.
     """
-    if S[IDEAL] > 0.5:
+    if S.ideal:
         return y, v, acc, p_p, p_n
-    if memory[STARTED] == 0.0:
-        memory[H_P] = p_p
-        memory[H_N] = p_n
-    y_m = adc(potentiometer(y, S) + S[SIGMA_Y] * noise[0, k], S[Y_LOW],
-              S[Y_LOW] + S[Y_RANGE], S[STEP_Y])
-    v_m = adc(memory[V_FILTER] + S[SIGMA_V] * noise[1, k], -S[V_RANGE], S[V_RANGE], S[STEP_V])
-    pp_m = pressure_sensor(p_p, memory, H_P, S, noise[2, k])
-    pn_m = pressure_sensor(p_n, memory, H_N, S, noise[3, k])
-    if S[METHOD] < 0.5:
-        if memory[STARTED] == 0.0:
-            memory[Z0], memory[Z1] = v_m, 0.0
+    if not memory.started:
+        memory.h_p = p_p
+        memory.h_n = p_n
+    y_m = adc(potentiometer(y, S) + S.sigma_y * noise[0, k], S.y_low,
+              S.y_low + S.y_range, S.step_y)
+    v_m = adc(memory.v_filter + S.sigma_v * noise[1, k], -S.v_range, S.v_range, S.step_v)
+    pp_m, memory.h_p = pressure_sensor(p_p, memory.h_p, S, noise[2, k])
+    pn_m, memory.h_n = pressure_sensor(p_n, memory.h_n, S, noise[3, k])
+    if not S.second_order:
+        if not memory.started:
+            memory.z0, memory.z1 = v_m, 0.0
         else:
-            memory[Z0], memory[Z1] = levant1(memory[Z0], memory[Z1], v_m, S[LIP], S[TAU],
-                                             S[K1], S[K2])
-        a_m = memory[Z1]
+            memory.z0, memory.z1 = levant1(memory.z0, memory.z1, v_m, S.lip, S.tau,
+                                             S.k1, S.k2)
+        a_m = memory.z1
     else:
-        if memory[STARTED] == 0.0:
-            memory[Z0], memory[Z1], memory[Z2] = y_m, v_m, 0.0
+        if not memory.started:
+            memory.z0, memory.z1, memory.z2 = y_m, v_m, 0.0
         else:
-            memory[Z0], memory[Z1], memory[Z2] = levant2(memory[Z0], memory[Z1], memory[Z2],
-                                                         y_m, S[LIP], S[TAU], S[K1], S[K2],
-                                                         S[K3])
-        a_m = memory[Z2]
-    memory[STARTED] = 1.0
+            memory.z0, memory.z1, memory.z2 = levant2(memory.z0, memory.z1, memory.z2,
+                                                         y_m, S.lip, S.tau, S.k1, S.k2,
+                                                         S.k3)
+        a_m = memory.z2
+    memory.started = True
     return y_m, v_m, a_m, pp_m, pn_m

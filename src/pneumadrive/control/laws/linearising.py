@@ -1,4 +1,4 @@
-"""Position tracking by input/output linearisation (Eq. 14-20).
+"""Position tracking by input/output linearisation (Eq. 14-20): the paper's law.
 
 With u = u_P = -u_N the position is of relative degree three:
 da/dt = Lf3y + LgLf2y u, and Eq. 19 imposes e''' + K_a e'' + K_v e' + K_y e = 0.
@@ -10,26 +10,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._compile import kernel
-from ..errors import ParameterError
-from .base import K_A, K_V, K_Y, LAW, LAW_LINEARISING, LAW_NONE, U_LIMIT
-from .lie import by_linearisation, lf3y
-from .others import other_position_law
+from ..._compile import kernel
+from ...errors import ParameterError
+from ...params import _q
+from ..lie import by_linearisation, lf3y
+from .base import LawGains, PositionLaw, law_plugin
 
 
 @dataclass(frozen=True)
-class PositionGains:
+class PositionGains(LawGains):
     """K_y [1/s^3], K_v [1/s^2], K_a [1/s] of Eq. 19; the paper's are 96000, 6800, 150."""
 
-    k_y: float = 96000.0
-    k_v: float = 6800.0
-    k_a: float = 150.0
+    k_y: float = _q("1/s^3", 0.0, 1e15, lo_open=True, doc="K_y", default=96000.0)
+    k_v: float = _q("1/s^2", 0.0, 1e12, lo_open=True, doc="K_v", default=6800.0)
+    k_a: float = _q("1/s", 0.0, 1e6, lo_open=True, doc="K_a", default=150.0)
 
-    def __post_init__(self) -> None:
-        for name in ("k_y", "k_v", "k_a"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
-                raise ParameterError(f"controller.{name} = {value!r}: must be > 0")
+    def _check(self) -> None:
         # Hurwitz: s^3 + K_a s^2 + K_v s + K_y
         if not self.k_a * self.k_v > self.k_y:
             raise ParameterError(
@@ -53,23 +49,19 @@ class PositionGains:
 
 
 @kernel
-def linearising_position(C, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d):
+def linearising_command(M, G, L, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d):
     """u of Eq. 19 (before saturation)."""
-    num = (-lf3y(C, y, v, a, p_p, p_n) + j_d - C[K_A] * (a - a_d) - C[K_V] * (v - v_d)
-           - C[K_Y] * (y - y_d))
-    return by_linearisation(C, y, p_p, p_n, num)
+    num = (-lf3y(M, y, v, a, p_p, p_n) + j_d - G.k_a * (a - a_d) - G.k_v * (v - v_d)
+           - G.k_y * (y - y_d))
+    return by_linearisation(M, y, p_p, p_n, num)
 
 
-@kernel
-def position_command(C, mem, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d):
-    """(u_P, u_N) of the position law selected by C[LAW], saturated; ``mem`` holds the
-    laws' integrators."""
-    law = int(C[LAW])
-    u = 0.0
-    if law == LAW_LINEARISING:
-        u = linearising_position(C, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d)
-    elif law != LAW_NONE:
-        u = other_position_law(C, mem, law, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d)
-    lim = C[U_LIMIT]
-    u = min(max(u, -lim), lim)
-    return u, -u
+class PositionTracking(PositionLaw):
+    """Position tracking by input/output linearisation (Eq. 19) alone: u_P = -u_N."""
+
+    name = "position"
+    plugin = law_plugin("linearising", __name__, "linearising_command", PositionGains,
+                        doc="input/output linearisation, Eq. 19")
+
+    def __init__(self, bench, model, gains: PositionGains | None = None, **kwargs):
+        super().__init__(bench, model, gains, **kwargs)

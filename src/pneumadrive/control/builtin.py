@@ -1,0 +1,83 @@
+"""The built-in controllers: a position-law plug-in under a supervisor plug-in, compiled.
+
+The Python object packs its records once. Its ``step`` calls the same compiled kernel
+as the loop (:func:`pneumadrive.loop.build.control_module`), so both paths give the same
+commands to the bit; ``compiled()`` hands the plug-ins and records to the compiled loop.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from ..layout import Record
+from ..plugins import PlugIn, get
+from .base import MODE_POSITION, SUPERVISOR_MEMORY, Measurement, Reference, pack_model
+
+
+class CompiledControl(NamedTuple):
+    """What the compiled loop needs of a built-in controller (fresh memories)."""
+
+    law: PlugIn
+    supervisor: PlugIn
+    model: np.void        # MODEL
+    gains: np.void        # the law's gains
+    memory: np.void       # the law's memory
+    constants: np.void    # the supervisor's constants
+    state: np.void        # SUPERVISOR_MEMORY
+    sample_time: float | None  # the sample time the law is discretised for, if any
+
+
+class BuiltinController:
+    """A position law (``law``, its gains record ``gains``) under a supervisor.
+
+    ``supervisor`` defaults to ``"none"`` (position control only); its record holds the
+    pressure law's gains and its thresholds; ``mode`` and the pressure references start
+    as given.
+    """
+
+    name = "builtin"
+
+    def __init__(self, bench, model, *, law: PlugIn, gains: np.void,
+                 supervisor: PlugIn | None = None, constants: np.void | None = None,
+                 mode: int = MODE_POSITION, p_p_d: float = 0.0, p_n_d: float = 0.0,
+                 sample_time: float | None = None):
+        from .supervisors import supervisor_record
+
+        self.bench = bench
+        self.model = model
+        self._law = law
+        self._supervisor = supervisor or get("supervisor", "none")
+        self._M = pack_model(bench, model)
+        self._G = gains
+        self._memory = Record(f"memory[{law.name}]", law.memory)
+        if constants is None:
+            record = supervisor_record(self._supervisor)
+            constants = record.pack(**{n: 0.0 for n in record.names})
+        self._K = constants
+        self._H0 = SUPERVISOR_MEMORY.pack(mode=mode, p_p_d=p_p_d, p_n_d=p_n_d)
+        self._sample_time = sample_time
+        self._kernel = None
+        self.reset(None, None)
+
+    def compiled(self) -> CompiledControl:
+        """(plug-ins, records with fresh memories) for the compiled loop."""
+        return CompiledControl(self._law, self._supervisor, self._M, self._G,
+                               self._memory.zeros(), self._K,
+                               SUPERVISOR_MEMORY.copy(self._H0), self._sample_time)
+
+    def reset(self, measurement: Measurement | None, reference: Reference | None) -> None:
+        self._L = self._memory.zeros()
+        self._H = SUPERVISOR_MEMORY.copy(self._H0)
+
+    def step(self, t: float, m: Measurement, r: Reference) -> tuple[float, float]:
+        if self._kernel is None:
+            from ..loop.build import control_module
+
+            self._kernel = control_module(self._law, self._supervisor).controller_sample
+        return self._kernel(self._M, self._G, self._L, self._K, self._H, m.y, m.v, m.a,
+                            m.p_P, m.p_N, r.y_d, r.v_d, r.a_d, r.j_d)
+
+    def monitor(self) -> tuple[int, float, float]:
+        return int(self._H["mode"]), float(self._H["p_p_d"]), float(self._H["p_n_d"])

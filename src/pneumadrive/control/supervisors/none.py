@@ -1,0 +1,16 @@
+"""No supervisor: the position law acts at every sample."""
+
+from __future__ import annotations
+
+from ..._compile import kernel
+from ...plugins import PlugIn, register
+
+
+@kernel
+def no_decide(K, H, y, v, p_p, p_n, y_d, v_d):
+    """Position control always: the mode stays as it started."""
+
+
+NO_SUPERVISOR = register(PlugIn(role="supervisor", name="none", module=__name__,
+                                kernels={"supervisor_decide": "no_decide"},
+                                doc="position control only"))

@@ -1,0 +1,1 @@
+"""The sampled-data loop: compiled per set of plug-ins (:mod:`.build`)."""

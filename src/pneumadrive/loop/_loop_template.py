@@ -1,0 +1,62 @@
+"""Template of the compiled closed loop for one plant module and one controller module.
+
+Not imported as it is: :func:`pneumadrive.loop.build.loop_module` writes a module of
+this text with the marked block replaced by imports from the generated plant and
+control modules; numba caches that module.
+"""
+# <plug-ins>
+# </plug-ins>
+from pneumadrive._compile import kernel
+from pneumadrive.plant.state import OK, Y, V
+from pneumadrive.sensing.sensors import start_velocity_stage
+
+
+@kernel(inline=True)
+def record_control(ctl, k, ref, H, y, v, a, p_p, p_n):
+    """Record the reference, the supervisor and the measurement at sample k."""
+    r = ctl[k]
+    r.y_d = ref[0, k]
+    r.v_d = ref[1, k]
+    r.a_d = ref[2, k]
+    r.ctrl_mode = H.mode
+    r.p_P_d = H.p_p_d
+    r.p_N_d = H.p_n_d
+    r.y_meas = y
+    r.v_meas = v
+    r.a_meas = a
+    r.p_P_meas = p_p
+    r.p_N_meas = p_n
+
+
+@kernel
+def run_closed_loop(P, T, state, D, M, G, L, K, H, S, SM, noise, ref, sample_time, substeps,
+                    out, ctl, ev_t, ev_kind, ev_count):
+    """Closed-loop run of a built-in controller (model M, law G and L, supervisor K and H)
+    on the reference ref[:, k] = (y_d, v_d, a_d, j_d) at t = k Ts, k = 0..n, measured by
+    the chain S (memory SM, standard normals noise[:, k]). Returns (status, samples done).
+    """
+    n = ref.shape[1] - 1
+    x = _as_tuple(state)
+    start_velocity_stage(S, SM, x[Y], x[V])
+    status = OK
+    k = 0
+    u_p = 0.0
+    u_n = 0.0
+    acc = 0.0
+    for k in range(n + 1):
+        acc = acceleration(x, D, P)
+        y, v, a, p_p, p_n = measure_plant(S, SM, noise, k, x, acc)
+        u_p, u_n = control_step(M, G, L, K, H, y, v, a, p_p, p_n, ref[0, k], ref[1, k],
+                                ref[2, k], ref[3, k])
+        record_control(ctl, k, ref, H, y, v, a, p_p, p_n)
+        if k == n:
+            break
+        status, x = sample(P, T, S, SM, x, D, acc, k, k * sample_time, u_p, u_n, sample_time,
+                           substeps, out, ev_t, ev_kind, ev_count)
+        if status != OK:
+            break
+    store(state, x)
+    if status != OK:
+        return status, k
+    record(out, n, x, D, acc, saturate(u_p, P.u_max), saturate(u_n, P.u_max), P)
+    return OK, n

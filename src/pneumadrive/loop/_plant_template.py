@@ -1,0 +1,306 @@
+"""Template of the compiled plant for one (friction, flow, valve) set of plug-ins.
+
+Not imported as it is: :func:`pneumadrive.loop.build.plant_module` writes a module of
+this text with the marked blocks replaced by the imports of the chosen plug-ins'
+kernels (``mech_*``, ``flow_rate``, ``valve_command``) and by the state-tuple helpers
+derived from :data:`pneumadrive.plant.state.STATE`; numba caches that module.
+
+The plant is integrated by the classical fourth-order Runge-Kutta scheme with a fixed
+step aligned on the controller's samples (``sample_time / substeps``). Friction and
+end-stop events are located inside a step by regula falsi (Illinois) on the step
+fraction, redoing the Runge-Kutta step from the step's start, so that each event time is
+as accurate as the scheme; the step then goes on from the event to the step's end
+(MODEL.md section 3).
+
+Arguments: P the plant's record, T its flow table, D its discrete state (friction mode,
+end-stop contact), S and SM the sensor chain's record and memory, out the recorded
+signals (a record a sample), ev_t / ev_kind / ev_count the event buffer.
+"""
+# <plug-ins>
+# </plug-ins>
+# <state helpers>
+# </state helpers>
+import numpy as np
+
+from pneumadrive._compile import kernel
+from pneumadrive.plant.chamber import chamber_temperatures, chamber_volumes
+from pneumadrive.plant.mechanics import applied_force
+from pneumadrive.plant.state import (EVENT_BUFFER_FULL, EVENT_TIME_TOL, MAX_EVENTS_PER_STEP,
+                                     NON_FINITE, NON_POSITIVE_PRESSURE, NX, OK, PN, PP,
+                                     TOO_MANY_EVENTS, V, XN, XP, Y, Z)
+from pneumadrive.sensing.sensors import measure, velocity_stage
+
+
+@kernel
+def rates(x, mode, u_p, u_n, P, T):
+    """dx/dt of the drive (a tuple like x) with commands (u_p, u_n) [V] already saturated
+    (Eq. 1, 2)."""
+    y, v, p_p, p_n, xp, xp1, xp2, xn, xn1, xn2, th_p, th_n, z = x
+    vol_p, vol_n = chamber_volumes(y, P)
+    # the chambers' air: T = T0 theta^2, and the flow's sqrt(T_ref / T) = root0 / theta
+    t_p = P.t_ref_p * th_p * th_p
+    t_n = P.t_ref_n * th_n * th_n
+    q_p = flow_rate(valve_command(xp, P), p_p, P.root_ref_p / th_p, P, T)
+    q_n = flow_rate(valve_command(xn, P), p_n, P.root_ref_n / th_n, P, T)
+    dp_p = P.kappa / vol_p * (P.gas_r * t_p * q_p - P.area_p * p_p * v)
+    dp_n = P.kappa / vol_n * (P.gas_r * t_n * q_n + P.area_n * p_n * v)
+    # d theta / dt = (k - 1) / (2 k) theta (dp / dt) / p
+    dth_p = 0.5 * P.t_exp * th_p * dp_p / p_p
+    dth_n = 0.5 * P.t_exp * th_n * dp_n / p_n
+    # the carriage: dy/dt = v (exactly 0 while stuck), M dv/dt = the net force
+    dv = mech_force(x, mode, applied_force(x, P), P) * P.inv_mass
+    dz = mech_z_rate(x, mode, P)
+    # spool dynamics, Eq. 1, with k1 = a13 (static gain 1)
+    ddxp = -P.a11 * xp2 - P.a12 * xp1 - P.a13 * (xp - u_p)
+    ddxn = -P.a11 * xn2 - P.a12 * xn1 - P.a13 * (xn - u_n)
+    return (v, dv, dp_p, dp_n, xp1, xp2, ddxp, xn1, xn2, ddxn, dth_p, dth_n, dz)
+
+
+@kernel
+def rk4_step(x, mode, h, u_p, u_n, P, T):
+    """One classical Runge-Kutta step of size h from x (the commands are held)."""
+    k1 = rates(x, mode, u_p, u_n, P, T)
+    k2 = rates(_axpy(x, 0.5 * h, k1), mode, u_p, u_n, P, T)
+    k3 = rates(_axpy(x, 0.5 * h, k2), mode, u_p, u_n, P, T)
+    k4 = rates(_axpy(x, h, k3), mode, u_p, u_n, P, T)
+    return _flush_spools(_rk4_sum(x, h, k1, k2, k3, k4))
+
+
+@kernel
+def locate(which, x, mode, stop, h, u_p, u_n, P, T, x_end, g_end):
+    """(fraction of the step h at which event ``which`` happens, the state there).
+
+    The root is bracketed between a fraction with g >= 0 and one with g < 0 (at first the
+    step's end), and the returned fraction is on the g <= 0 side of the bracket. A zero
+    at the step's start (right after a transition) is first bracketed inside the step.
+    """
+    lo = 0.0
+    g_lo = mech_event(which, x, mode, stop, P)
+    hi = 1.0
+    g_hi = g_end
+    x_hi = x_end
+    if g_lo <= 0.0:
+        found = False
+        frac = 0.5
+        for _ in range(45):
+            x_try = rk4_step(x, mode, frac * h, u_p, u_n, P, T)
+            g = mech_event(which, x_try, mode, stop, P)
+            if g > 0.0:
+                lo, g_lo, found = frac, g, True
+                break
+            hi, g_hi, x_hi = frac, g, x_try
+            frac *= 0.5
+        if not found:
+            return hi, x_hi
+    side = 0
+    for _ in range(100):
+        if (hi - lo) * h <= EVENT_TIME_TOL:
+            break
+        frac = hi - g_hi * (hi - lo) / (g_hi - g_lo)
+        if not (lo < frac < hi):
+            frac = 0.5 * (lo + hi)
+        x_try = rk4_step(x, mode, frac * h, u_p, u_n, P, T)
+        g = mech_event(which, x_try, mode, stop, P)
+        if g <= 0.0:
+            hi, g_hi, x_hi = frac, g, x_try
+            if g == 0.0:
+                break
+            if side == -1:
+                g_lo *= 0.5
+            side = -1
+        else:
+            lo, g_lo = frac, g
+            if side == 1:
+                g_hi *= 0.5
+            side = 1
+    return hi, x_hi
+
+
+@kernel(inline=True)
+def advance(x, D, t, h, u_p, u_n, P, T, ev_t, ev_kind, ev_count):
+    """Advance the plant by one integration step h from time t, with events inside.
+
+    Returns (status, new state); ``D`` is updated in place and events are appended
+    to (ev_t, ev_kind) at ev_count[0]. Status is OK, TOO_MANY_EVENTS or
+    EVENT_BUFFER_FULL (plant.state).
+    """
+    # the common case, inlined into the loop: a step without any event
+    mode = D.mode
+    stop = D.stop
+    x_end = rk4_step(x, mode, h, u_p, u_n, P, T)
+    if (mech_event(0, x_end, mode, stop, P) >= 0.0
+            and mech_event(1, x_end, mode, stop, P) >= 0.0):
+        return OK, x_end
+    return _advance_with_events(x, D, t, h, u_p, u_n, P, T, ev_t, ev_kind, ev_count)
+
+
+@kernel
+def _advance_with_events(x, D, t, h, u_p, u_n, P, T, ev_t, ev_kind, ev_count):
+    """The step of :func:`advance` when an event happens in it: locate, switch, go on."""
+    remaining = h
+    t_now = t
+    for _ in range(MAX_EVENTS_PER_STEP):
+        mode = D.mode
+        stop = D.stop
+        x_end = rk4_step(x, mode, remaining, u_p, u_n, P, T)
+        first = -1
+        frac = 2.0
+        x_best = x_end
+        for which in range(2):
+            g = mech_event(which, x_end, mode, stop, P)
+            if g < 0.0:
+                f, x_ev = locate(which, x, mode, stop, remaining, u_p, u_n, P, T, x_end, g)
+                if f < frac:
+                    frac, first, x_best = f, which, x_ev
+        if first < 0:
+            return OK, x_end
+        kind, x = mech_transition(first, x_best, D, P)
+        t_now += frac * remaining
+        n = ev_count[0]
+        if n >= ev_t.shape[0]:
+            return EVENT_BUFFER_FULL, x
+        ev_t[n] = t_now
+        ev_kind[n] = kind
+        ev_count[0] = n + 1
+        remaining -= frac * remaining
+        if remaining <= 0.0:
+            return OK, x
+    return TOO_MANY_EVENTS, x
+
+
+@kernel(inline=True)
+def acceleration(x, D, P):
+    """The carriage's acceleration [m/s^2] (exactly 0 while stuck), as in rates().
+
+    Divided by M where rates() multiplies by 1/M (at most 1 ulp apart): the runs pinned
+    before the plug-in change stay bitwise the same (tests/test_pinned.py).
+    """
+    return mech_force(x, D.mode, applied_force(x, P), P) / P.mass
+
+
+@kernel(inline=True)
+def record(out, k, x, D, acc, u_p, u_n, P):
+    """Record the plant at sample k (SIGNALS)."""
+    t_p, t_n = chamber_temperatures(x, P)
+    r = out[k]
+    r.y = x[Y]
+    r.v = x[V]
+    r.a = acc
+    r.p_P = x[PP]
+    r.p_N = x[PN]
+    r.T_P = t_p
+    r.T_N = t_n
+    r.x_P = x[XP]
+    r.x_N = x[XN]
+    r.u_P = u_p
+    r.u_N = u_n
+    r.F_a = applied_force(x, P)
+    r.F_f = mech_friction(x, D.mode, P)
+    r.mode = D.mode
+    r.z = x[Z]
+
+
+@kernel(inline=True)
+def healthy(x):
+    for i in range(NX):
+        if not np.isfinite(x[i]):
+            return NON_FINITE
+    if x[PP] <= 0.0 or x[PN] <= 0.0:
+        return NON_POSITIVE_PRESSURE
+    return OK
+
+
+@kernel
+def saturate(u, lim):
+    return min(max(u, -lim), lim)
+
+
+@kernel
+def store(state, x):
+    for i in range(NX):
+        state[i] = x[i]
+
+
+@kernel(inline=True)
+def sample(P, T, S, SM, x, D, acc, k, t, u_p, u_n, sample_time, substeps, out, ev_t, ev_kind,
+           ev_count):
+    """Record the plant at sample k (its acceleration there is acc), then integrate it to
+    the next sample with the commands held, and the velocity sensor's analogue stage
+    with it: (status, new state)."""
+    u_p = saturate(u_p, P.u_max)
+    u_n = saturate(u_n, P.u_max)
+    record(out, k, x, D, acc, u_p, u_n, P)
+    h = sample_time / substeps
+    status = OK
+    for j in range(substeps):
+        status, x = advance(x, D, t + j * h, h, u_p, u_n, P, T, ev_t, ev_kind, ev_count)
+        if status != OK:
+            return status, x
+        velocity_stage(S, SM, x[Y], x[V])
+    return healthy(x), x
+
+
+@kernel(inline=True)
+def measure_plant(S, SM, noise, k, x, acc):
+    """The measurement chain at the sample (acc, exactly 0 while stuck, is the true
+    acceleration that ideal sensors give)."""
+    return measure(S, SM, noise, k, x[Y], x[V], acc, x[PP], x[PN])
+
+
+@kernel
+def run_open_loop(P, T, S, SM, state, D, commands, sample_time, substeps, out, ev_t, ev_kind,
+                  ev_count):
+    """Open-loop sampled-data run: commands[k] is held over [k Ts, (k+1) Ts).
+
+    ``state`` (NX floats) and ``D`` are updated in place; out[k] records the plant at
+    t = k Ts (before the k-th command acts) and out[n] the final state.
+    Returns (status, samples done).
+    """
+    n = commands.shape[0]
+    x = _as_tuple(state)
+    status = OK
+    k = 0
+    for k in range(n):
+        status, x = sample(P, T, S, SM, x, D, acceleration(x, D, P), k, k * sample_time,
+                           commands[k, 0], commands[k, 1], sample_time, substeps, out, ev_t,
+                           ev_kind, ev_count)
+        if status != OK:
+            break
+    store(state, x)
+    if status != OK:
+        return status, k
+    record(out, n, x, D, acceleration(x, D, P), saturate(commands[n - 1, 0], P.u_max),
+           saturate(commands[n - 1, 1], P.u_max), P)
+    return OK, n
+
+
+@kernel
+def plant_sample(P, T, S, SM, state, D, k, u_p, u_n, sample_time, substeps, out, ev_t,
+                 ev_kind, ev_count):
+    """The generic path's step: one sample of the plant from Python; returns the status."""
+    x = _as_tuple(state)
+    status, x = sample(P, T, S, SM, x, D, acceleration(x, D, P), k, k * sample_time, u_p, u_n,
+                       sample_time, substeps, out, ev_t, ev_kind, ev_count)
+    store(state, x)
+    return status
+
+
+@kernel
+def plant_measure(P, state, D, S, SM, noise, k):
+    """The generic path's measurement (the same chain as the compiled loop)."""
+    x = _as_tuple(state)
+    return measure_plant(S, SM, noise, k, x, acceleration(x, D, P))
+
+
+@kernel
+def plant_record(P, state, D, k, u_p, u_n, out):
+    x = _as_tuple(state)
+    record(out, k, x, D, acceleration(x, D, P), saturate(u_p, P.u_max), saturate(u_n, P.u_max),
+           P)
+
+
+@kernel
+def start_mode(P, state, stop):
+    """The friction mode of the carriage at rest in ``state`` against end stop ``stop``."""
+    x = _as_tuple(state)
+    return mech_mode_at_rest(applied_force(x, P), P, stop)

@@ -1,0 +1,145 @@
+"""Compiled modules specialised for a set of plug-ins, written once and cached.
+
+numba compiles a function for the globals it finds in its module, and caches it on disk
+keyed by the module's file. So that the loop calls the chosen plug-ins directly (no
+branch on a law code) and still caches, each combination gets a module of its own: the
+text of a template (``_plant_template.py``, ``_control_template.py``,
+``_loop_template.py``) with its marked blocks replaced by the imports of the plug-ins'
+kernels under their role's names (:data:`pneumadrive.plugins.ROLES`) and, for the
+plant, the state-tuple helpers derived from :data:`~pneumadrive.plant.state.STATE`.
+
+The modules are written into the numba cache folder (named after the package's source,
+see :mod:`pneumadrive._compile`); a module's name is a hash of its text and of its
+plug-ins' source files, so an edited plug-in, even outside the package, never runs
+stale.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import os
+import sys
+import tempfile
+from functools import cache
+from pathlib import Path
+
+import numba
+
+from ..plugins import ROLES, PlugIn
+from ..plant.state import STATE
+
+_HERE = Path(__file__).parent
+SPOOL_SLOTS = ("x_P", "dx_P", "ddx_P", "x_N", "dx_N", "ddx_N")
+
+
+def _template(name: str) -> str:
+    return (_HERE / name).read_text(encoding="utf-8")
+
+
+def _fill(text: str, block: str, lines: list[str]) -> str:
+    start, end = f"# <{block}>\n", f"# </{block}>\n"
+    i, j = text.index(start), text.index(end)
+    return text[:i] + "\n".join(lines) + "\n" + text[j + len(end):]
+
+
+def _imports(plugins: list[PlugIn]) -> list[str]:
+    lines = []
+    for p in plugins:
+        for role_name in ROLES[p.role]:
+            lines.append(f"from {p.module} import {p.kernels[role_name]} as {role_name}")
+    return lines
+
+
+def state_helpers() -> list[str]:
+    """Source of the kernels on the state tuple, for the state declared in STATE."""
+    n = STATE.size
+    idx = range(n)
+    flush = {STATE.index[name] for name in SPOOL_SLOTS}
+    lines = ["from pneumadrive._compile import kernel as _kernel", "", "",
+             "@_kernel", "def _axpy(x, h, k):",
+             "    return (" + ", ".join(f"x[{i}] + h * k[{i}]" for i in idx) + ")", "", "",
+             "@_kernel", "def _rk4_sum(x, h, a, b, c, d):", "    w = h / 6.0",
+             "    return (" + ", ".join(f"x[{i}] + w * (a[{i}] + 2.0 * (b[{i}] + c[{i}]) + d[{i}])"
+                                       for i in idx) + ")", "", "",
+             "@_kernel", "def _flush(z):",
+             "    # Spool states decaying under a constant command reach subnormal floats,",
+             "    # which make every operation on them ~100 times slower; below 1e-150 V",
+             "    # they are zero.",
+             "    return z if abs(z) > 1e-150 else 0.0", "", "",
+             "@_kernel", "def _flush_spools(z):",
+             "    return (" + ", ".join(f"_flush(z[{i}])" if i in flush else f"z[{i}]"
+                                       for i in idx) + ")", "", "",
+             "@_kernel", "def _as_tuple(a):",
+             "    return (" + ", ".join(f"a[{i}]" for i in idx) + ")", ""]
+    return lines
+
+
+def _source_digest(plugins: list[PlugIn]) -> str:
+    h = hashlib.sha256()
+    for p in plugins:
+        spec = importlib.util.find_spec(p.module)
+        if spec is not None and spec.origin and os.path.exists(spec.origin):
+            h.update(Path(spec.origin).read_bytes())
+    return h.hexdigest()
+
+
+def _folder() -> Path:
+    """Where generated modules go: beside the numba cache, or a temporary folder."""
+    base = Path(numba.config.CACHE_DIR or tempfile.gettempdir()) / "generated"
+    base.mkdir(parents=True, exist_ok=True)
+    return base
+
+
+def _load(kind: str, text: str, plugins: list[PlugIn]):
+    digest = hashlib.sha256((text + _source_digest(plugins)).encode()).hexdigest()[:16]
+    name = f"pneumadrive_{kind}_{digest}"
+    if name in sys.modules:
+        return sys.modules[name]
+    path = _folder() / f"{name}.py"
+    if not path.exists() or path.read_text(encoding="utf-8") != text:
+        # written whole, then renamed: a reader never sees half a module
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+@cache
+def plant_module(friction: PlugIn, flow: PlugIn, valve: PlugIn):
+    """The compiled plant (integrator, events, open loop, generic path) for these plug-ins."""
+    text = _template("_plant_template.py")
+    header = f'"""Generated for friction={friction.name}, flow={flow.name}, valve={valve.name}."""\n'
+    text = header + _fill(_fill(text, "plug-ins", _imports([friction, flow, valve])),
+                          "state helpers", state_helpers())
+    return _load("plant", text, [friction, flow, valve])
+
+
+@cache
+def control_module(law: PlugIn, supervisor: PlugIn):
+    """The compiled controller step for a position law under a supervisor."""
+    text = _template("_control_template.py")
+    header = f'"""Generated for law={law.name}, supervisor={supervisor.name}."""\n'
+    text = header + _fill(text, "plug-ins", _imports([law, supervisor]))
+    return _load("control", text, [law, supervisor])
+
+
+@cache
+def loop_module(friction: PlugIn, flow: PlugIn, valve: PlugIn, law: PlugIn,
+                supervisor: PlugIn):
+    """The compiled closed loop for this plant and this controller."""
+    plant = plant_module(friction, flow, valve)
+    control = control_module(law, supervisor)
+    lines = [f"from {plant.__name__} import (_as_tuple, acceleration, measure_plant, record,"
+             " sample, saturate, store)",
+             f"from {control.__name__} import control_step"]
+    text = _template("_loop_template.py")
+    header = (f'"""Generated for friction={friction.name}, flow={flow.name}, valve={valve.name}, '
+              f'law={law.name}, supervisor={supervisor.name}."""\n')
+    text = header + _fill(text, "plug-ins", lines)
+    return _load("loop", text, [friction, flow, valve, law, supervisor])
+

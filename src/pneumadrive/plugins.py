@@ -1,0 +1,114 @@
+"""Plug-ins: the physics and the laws that the compiled loop is specialised for.
+
+A plug-in fills a *role* of the loop:
+
+========== ===========================================================================
+role       what it provides (kernels named in :data:`ROLES`, all compiled with numba)
+========== ===========================================================================
+friction   the carriage's mechanics with its friction law: the net force, the rate of
+           its internal state z, event functions, transitions, the friction force
+           (plant/friction/)
+flow       the flow stage q_m(u, p) (plant/flow.py)
+valve      the spool's effective command (its overlap) ahead of the flow stage
+           (plant/valve.py)
+law        a position law: u [V] from the measurement and the reference
+           (control/laws/)
+supervisor when to hold the pressures instead of tracking the position
+           (control/supervisors/)
+========== ===========================================================================
+
+Each plug-in declares the slots it adds to its record (the plant's parameters for
+friction, flow and valve; its own gains and memory for a law or a supervisor) and how
+to fill them. :func:`pneumadrive.loop.build.compiled_loop` writes one module per
+combination of plug-ins, which imports each plug-in's kernels under its role's names,
+so that no kernel branches on a law code; numba caches it on disk.
+
+Adding a plug-in is one module plus one :func:`register` call at its end.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from importlib import import_module
+
+from .errors import ParameterError
+from .layout import Slot
+
+# the kernels each role provides, by the name the loop calls them
+ROLES: dict[str, tuple[str, ...]] = {
+    "friction": ("mech_force", "mech_z_rate", "mech_event", "mech_transition", "mech_friction",
+                 "mech_mode_at_rest"),
+    "flow": ("flow_rate",),
+    "valve": ("valve_command",),
+    "law": ("law_command",),
+    "supervisor": ("supervisor_decide",),
+}
+
+
+@dataclass(frozen=True)
+class PlugIn:
+    """One plug-in: its role, its name, the module holding its kernels.
+
+    ``kernels`` maps each of the role's kernel names (:data:`ROLES`) to the function's
+    name in ``module``. ``slots`` are the parameters it adds to the plant's record
+    (plant roles) or its own constants (law, supervisor); ``pack`` fills them.
+    """
+
+    role: str
+    name: str
+    module: str
+    kernels: dict[str, str] = field(compare=False)
+    slots: tuple[Slot, ...] = ()
+    pack: Callable | None = field(default=None, compare=False)
+    memory: tuple[Slot, ...] = ()
+    doc: str = field(default="", compare=False)
+    extra: dict = field(default_factory=dict, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.role not in ROLES:
+            raise ValueError(f"plug-in {self.name!r}: unknown role {self.role!r}")
+        if set(self.kernels) != set(ROLES[self.role]):
+            raise ValueError(f"plug-in {self.name!r}: a {self.role} provides "
+                             f"{ROLES[self.role]}, got {tuple(self.kernels)}")
+
+    def kernel(self, role_name: str):
+        """The compiled kernel behind one of the role's names."""
+        return getattr(import_module(self.module), self.kernels[role_name])
+
+
+_REGISTRY: dict[str, dict[str, PlugIn]] = {role: {} for role in ROLES}
+
+
+def register(plugin: PlugIn) -> PlugIn:
+    """Make a plug-in available by (role, name); a name is registered once."""
+    known = _REGISTRY[plugin.role]
+    if plugin.name in known and known[plugin.name] != plugin:
+        raise ValueError(f"{plugin.role} {plugin.name!r}: registered twice")
+    known[plugin.name] = plugin
+    return plugin
+
+
+# the modules whose import registers the built-in plug-ins
+_BUILTIN = ("pneumadrive.plant.friction.stick", "pneumadrive.plant.flow",
+            "pneumadrive.plant.valve", "pneumadrive.control.laws", "pneumadrive.control.supervisors")
+
+
+def _load_builtins() -> None:
+    for name in _BUILTIN:
+        import_module(name)
+
+
+def get(role: str, name: str, *, field_name: str | None = None) -> PlugIn:
+    """The plug-in ``name`` of ``role``; an unknown name gets a one-line error."""
+    _load_builtins()
+    known = _REGISTRY[role]
+    if name not in known:
+        where = field_name or role
+        raise ParameterError(f"{where} = {name!r}: must be one of {tuple(sorted(known))}")
+    return known[name]
+
+
+def available(role: str) -> tuple[str, ...]:
+    _load_builtins()
+    return tuple(sorted(_REGISTRY[role]))
