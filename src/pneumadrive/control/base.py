@@ -82,6 +82,14 @@ SUPERVISOR_MEMORY = Record("supervisor memory", (
 ))
 # controller modes, recorded as ``ctrl_mode``
 MODE_POSITION, MODE_PRESSURE = 0, 1
+# every supervisor's record starts with the pressure law's gains (Eq. 25)
+PRESSURE_GAINS = (Slot("k_p", "1/s", "pressure law's gain, chamber P (Eq. 25)"),
+                  Slot("k_n", "1/s", "pressure law's gain, chamber N (Eq. 25)"))
+
+
+def supervisor_record(plugin) -> Record:
+    """The record of a supervisor plug-in: the pressure gains, then its own slots."""
+    return Record(f"supervisor[{plugin.name}]", PRESSURE_GAINS + plugin.slots)
 
 
 def pack_model(bench: Bench, model: ControlModel) -> np.void:

@@ -1,19 +1,33 @@
 """The built-in controllers: a position-law plug-in under a supervisor plug-in, compiled.
 
 The Python object packs its records once. Its ``step`` calls the same compiled kernel
-as the loop (:func:`pneumadrive.loop.build.control_module`), so both paths give the same
+as the loop (:func:`control_module`), so both paths give the same
 commands to the bit; ``compiled()`` hands the plug-ins and records to the compiled loop.
 """
 
 from __future__ import annotations
 
+from functools import cache
+from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 
+from ..codegen import fill, load, plugin_imports
 from ..layout import Record
 from ..plugins import PlugIn, get
-from .base import MODE_POSITION, SUPERVISOR_MEMORY, Measurement, Reference, pack_model
+from .base import (MODE_POSITION, SUPERVISOR_MEMORY, Measurement, Reference, pack_model,
+                   supervisor_record)
+
+
+@cache
+def control_module(law: PlugIn, supervisor: PlugIn):
+    """The compiled controller step (``_step_template.py``) for a position law under a
+    supervisor."""
+    text = (Path(__file__).parent / "_step_template.py").read_text(encoding="utf-8")
+    header = f'"""Generated for law={law.name}, supervisor={supervisor.name}."""\n'
+    return load("control", header + fill(text, "plug-ins", plugin_imports([law, supervisor])),
+                [law, supervisor])
 
 
 class CompiledControl(NamedTuple):
@@ -43,8 +57,6 @@ class BuiltinController:
                  supervisor: PlugIn | None = None, constants: np.void | None = None,
                  mode: int = MODE_POSITION, p_p_d: float = 0.0, p_n_d: float = 0.0,
                  sample_time: float | None = None):
-        from .supervisors import supervisor_record
-
         self.bench = bench
         self.model = model
         self._law = law
@@ -73,8 +85,6 @@ class BuiltinController:
 
     def step(self, t: float, m: Measurement, r: Reference) -> tuple[float, float]:
         if self._kernel is None:
-            from ..loop.build import control_module
-
             self._kernel = control_module(self._law, self._supervisor).controller_sample
         return self._kernel(self._M, self._G, self._L, self._K, self._H, m.y, m.v, m.a,
                             m.p_P, m.p_N, r.y_d, r.v_d, r.a_d, r.j_d)

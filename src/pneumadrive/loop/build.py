@@ -1,54 +1,29 @@
-"""Compiled modules specialised for a set of plug-ins, written once and cached.
+"""The compiled plant and closed loop for a set of plug-ins (see :mod:`pneumadrive.codegen`).
 
-numba compiles a function for the globals it finds in its module, and caches it on disk
-keyed by the module's file. So that the loop calls the chosen plug-ins directly (no
-branch on a law code) and still caches, each combination gets a module of its own: the
-text of a template (``_plant_template.py``, ``_control_template.py``,
-``_loop_template.py``) with its marked blocks replaced by the imports of the plug-ins'
-kernels under their role's names (:data:`pneumadrive.plugins.ROLES`) and, for the
-plant, the state-tuple helpers derived from :data:`~pneumadrive.plant.state.STATE`.
-
-The modules are written into the numba cache folder (named after the package's source,
-see :mod:`pneumadrive._compile`); a module's name is a hash of its text and of its
-plug-ins' source files, so an edited plug-in, even outside the package, never runs
-stale.
+The plant module is the text of ``_plant_template.py`` with the friction, flow and valve
+plug-ins' kernels imported under their role's names and the state-tuple helpers derived
+from :data:`~pneumadrive.plant.state.STATE`; the loop module, ``_loop_template.py``
+importing from a plant module and a controller module
+(:func:`pneumadrive.control.builtin.control_module`).
 """
 
 from __future__ import annotations
 
-import hashlib
-import importlib.util
-import os
-import sys
-import tempfile
 from functools import cache
 from pathlib import Path
 
-import numba
-
-from ..plugins import ROLES, PlugIn
+from ..codegen import fill, load, plugin_imports
+from ..control.builtin import control_module
 from ..plant.state import STATE
+from ..plugins import PlugIn
 
 _HERE = Path(__file__).parent
+# spool states are flushed to zero below 1e-150 V (subnormals)
 SPOOL_SLOTS = ("x_P", "dx_P", "ddx_P", "x_N", "dx_N", "ddx_N")
 
 
 def _template(name: str) -> str:
     return (_HERE / name).read_text(encoding="utf-8")
-
-
-def _fill(text: str, block: str, lines: list[str]) -> str:
-    start, end = f"# <{block}>\n", f"# </{block}>\n"
-    i, j = text.index(start), text.index(end)
-    return text[:i] + "\n".join(lines) + "\n" + text[j + len(end):]
-
-
-def _imports(plugins: list[PlugIn]) -> list[str]:
-    lines = []
-    for p in plugins:
-        for role_name in ROLES[p.role]:
-            lines.append(f"from {p.module} import {p.kernels[role_name]} as {role_name}")
-    return lines
 
 
 def state_helpers() -> list[str]:
@@ -114,18 +89,9 @@ def plant_module(friction: PlugIn, flow: PlugIn, valve: PlugIn):
     """The compiled plant (integrator, events, open loop, generic path) for these plug-ins."""
     text = _template("_plant_template.py")
     header = f'"""Generated for friction={friction.name}, flow={flow.name}, valve={valve.name}."""\n'
-    text = header + _fill(_fill(text, "plug-ins", _imports([friction, flow, valve])),
+    text = header + fill(fill(text, "plug-ins", plugin_imports([friction, flow, valve])),
                           "state helpers", state_helpers())
-    return _load("plant", text, [friction, flow, valve])
-
-
-@cache
-def control_module(law: PlugIn, supervisor: PlugIn):
-    """The compiled controller step for a position law under a supervisor."""
-    text = _template("_control_template.py")
-    header = f'"""Generated for law={law.name}, supervisor={supervisor.name}."""\n'
-    text = header + _fill(text, "plug-ins", _imports([law, supervisor]))
-    return _load("control", text, [law, supervisor])
+    return load("plant", text, [friction, flow, valve])
 
 
 @cache
@@ -140,6 +106,6 @@ def loop_module(friction: PlugIn, flow: PlugIn, valve: PlugIn, law: PlugIn,
     text = _template("_loop_template.py")
     header = (f'"""Generated for friction={friction.name}, flow={flow.name}, valve={valve.name}, '
               f'law={law.name}, supervisor={supervisor.name}."""\n')
-    text = header + _fill(text, "plug-ins", lines)
-    return _load("loop", text, [friction, flow, valve, law, supervisor])
+    text = header + fill(text, "plug-ins", lines)
+    return load("loop", text, [friction, flow, valve, law, supervisor])
 

@@ -6,10 +6,9 @@ from ..._compile import kernel
 from ...errors import ParameterError
 from ...layout import Record
 from ...plugins import PlugIn, register
-from ..base import MODE_PRESSURE
+from ..base import MODE_PRESSURE, supervisor_record
 from ..builtin import BuiltinController
 from ..laws.none import NONE, NoGains
-from . import supervisor_record
 
 
 @kernel

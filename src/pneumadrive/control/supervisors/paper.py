@@ -26,10 +26,10 @@ from ...errors import ParameterError
 from ...layout import Slot
 from ...params import _q, _Section
 from ...plugins import PlugIn, register
-from ..base import MODE_POSITION, MODE_PRESSURE, SUPERVISOR_MEMORY, pack_model
+from ..base import (MODE_POSITION, MODE_PRESSURE, SUPERVISOR_MEMORY, pack_model,
+                    supervisor_record)
 from ..builtin import BuiltinController
 from ..pressure import pressure_command
-from . import supervisor_record
 
 
 @kernel
