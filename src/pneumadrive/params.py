@@ -91,11 +91,26 @@ class _Section:
         out = {}
         for f in fields(self):
             value = getattr(self, f.name)
-            if "unit" in f.metadata:
+            if isinstance(value, _Section):
+                out.update(value.to_dict())
+            elif "unit" in f.metadata and value is not None:
                 out[f.name] = format_quantity(value, f.metadata["unit"])
             elif value is not None:
                 out[f.name] = str(value)
         return out
+
+    def with_changes(self, **changes) -> "_Section":
+        """A copy with fields changed; values may carry units (``"160 N"``)."""
+        known = {f.name: f for f in fields(self)}
+        values = {}
+        for key, value in changes.items():
+            if key not in known:
+                raise ParameterError(f"{self.section}.{key}: unknown parameter; allowed: "
+                                     f"{', '.join(known)}")
+            unit = known[key].metadata.get("unit")
+            values[key] = (parse_quantity(f"{self.section}.{key}", value, unit)
+                           if unit is not None and value is not None else value)
+        return dataclasses.replace(self, **values)
 
 
 @dataclass(frozen=True)
@@ -152,8 +167,22 @@ class Friction(_Section):
     coulomb_force_pos: float = _q("N", 0.0, 1e6, doc="F_c+ (sliding with v > 0)")
     coulomb_force_neg: float = _q("N", 0.0, 1e6, doc="F_c- magnitude (sliding with v < 0)")
     stribeck_constant: float = _q("s/m", 0.0, 1e5, doc="c in exp(-c |v|)")
+    model: str = "stick"
+    options: Any = None
 
     def _check(self) -> None:
+        from .plugins import get
+
+        plugin = get("friction", self.model, field_name="friction.model")
+        params = plugin.extra.get("params")
+        if params is None and self.options is not None:
+            raise ParameterError(f"friction.model = {self.model!r} has no parameters of its own")
+        if params is not None:
+            if self.options is None:
+                object.__setattr__(self, "options", params())
+            elif not isinstance(self.options, params):
+                raise ParameterError(f"friction.options: expected {params.__name__} for "
+                                     f"friction.model = {self.model!r}")
         for side in ("pos", "neg"):
             fs = getattr(self, f"static_force_{side}")
             fc = getattr(self, f"coulomb_force_{side}")
@@ -162,6 +191,40 @@ class Friction(_Section):
                     f"friction.static_force_{side} = {fs:g} N: must be >= "
                     f"friction.coulomb_force_{side} = {fc:g} N (allowed range [{fc:g}, 1e+06] N)"
                 )
+
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Friction":
+        """The friction section: its own keys, and those of its model's parameters."""
+        if not isinstance(data, dict):
+            raise ParameterError(f"[{cls.section}]: expected a table, got {data!r}")
+        from .plugins import get
+
+        model = data.get("model", "stick")
+        params = get("friction", model, field_name="friction.model").extra.get("params")
+        own = {f.name for f in fields(cls)} - {"options"}
+        rest = {k: v for k, v in data.items() if k not in own}
+        base = super(Friction, cls).from_dict({k: v for k, v in data.items() if k in own})
+        if params is None:
+            if rest:
+                raise ParameterError(f"friction.{sorted(rest)[0]}: unknown parameter (not one "
+                                     f"of friction.model = {model!r})")
+            return base
+        return dataclasses.replace(base, options=params.from_dict(rest))
+
+    def with_changes(self, **changes) -> "Friction":
+        own = {f.name for f in fields(self)}
+        mine = {k: v for k, v in changes.items() if k in own}
+        rest = {k: v for k, v in changes.items() if k not in own}
+        if "model" in mine and mine["model"] != self.model and "options" not in mine:
+            mine["options"] = None  # the new model's defaults
+        new = super().with_changes(**mine) if mine else self
+        if rest:
+            if new.options is None:
+                raise ParameterError(f"friction.{sorted(rest)[0]}: unknown parameter; allowed: "
+                                     f"{', '.join(sorted(own - {'options'}))}")
+            new = dataclasses.replace(new, options=new.options.with_changes(**rest))
+        return new
 
 
 @dataclass(frozen=True)
@@ -182,6 +245,14 @@ class Valve(_Section):
     bandwidth: float = _q("Hz", 0.0, 1e4, lo_open=True, doc="w / (2 pi)")
     damping: float = _q("1", 0.0, 10.0, lo_open=True, doc="damping ratio of the pair")
     command_limit: float = _q("V", 0.0, 100.0, lo_open=True, doc="saturation of u_cmd and u")
+    overlap: float = _q("V", -100.0, 100.0, doc="spool lap: > 0 an overlap (a dead band of "
+                        "that half-width around null), < 0 an underlap (both ports open "
+                        "over that half-width); 0 a critical centre", default=0.0)
+
+    def _check(self) -> None:
+        if not abs(self.overlap) < self.command_limit:
+            raise ParameterError(f"valve.overlap = {self.overlap:g} V: outside the allowed range "
+                                 f"({-self.command_limit:g}, {self.command_limit:g}) V")
 
     def coefficients(self) -> tuple[float, float, float]:
         """(a11, a12, a13) of Eq. 1 for (s + w)(s^2 + 2 zeta w s + w^2); k1 = a13."""
@@ -289,17 +360,19 @@ class Bench:
             path = self.base_dir / path
         return path
 
-    def replace(self, **changes: float) -> "Bench":
-        """A copy with dotted fields changed: ``bench.replace(**{"friction.stribeck_constant": 50})``."""
+    def replace(self, **changes) -> "Bench":
+        """A copy with dotted fields changed, values with or without units:
+        ``bench.replace(**{"friction.static_force_pos": "160 N"})``."""
         sections = {name: getattr(self, name) for name in _SECTIONS}
         grouped: dict[str, dict] = {}
         for dotted, value in changes.items():
             sec, _, key = dotted.partition(".")
-            if sec not in _SECTIONS or key not in {f.name for f in fields(_SECTIONS[sec])}:
-                raise ParameterError(f"{dotted}: unknown parameter")
+            if sec not in _SECTIONS or not key:
+                raise ParameterError(f"{dotted}: unknown parameter; sections: "
+                                     f"{', '.join(_SECTIONS)}")
             grouped.setdefault(sec, {})[key] = value
         for sec, kw in grouped.items():
-            sections[sec] = dataclasses.replace(sections[sec], **kw)
+            sections[sec] = sections[sec].with_changes(**kw)
         return Bench(**sections, base_dir=self.base_dir)
 
     @classmethod

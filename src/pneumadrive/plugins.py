@@ -8,9 +8,8 @@ role       what it provides (kernels named in :data:`ROLES`, all compiled with n
 friction   the carriage's mechanics with its friction law: the net force, the rate of
            its internal state z, event functions, transitions, the friction force
            (plant/friction/)
-flow       the flow stage q_m(u, p) (plant/flow.py)
-valve      the spool's effective command (its overlap) ahead of the flow stage
-           (plant/valve.py)
+flow       the flow stage q_m(u, p) of the spool at u [V] (plant/flow.py,
+           plant/lapped.py)
 law        a position law: u [V] from the measurement and the reference
            (control/laws/)
 supervisor when to hold the pressures instead of tracking the position
@@ -18,7 +17,7 @@ supervisor when to hold the pressures instead of tracking the position
 ========== ===========================================================================
 
 Each plug-in declares the slots it adds to its record (the plant's parameters for
-friction, flow and valve; its own gains and memory for a law or a supervisor) and how
+friction and flow; its own gains and memory for a law or a supervisor) and how
 to fill them. :func:`pneumadrive.loop.build.compiled_loop` writes one module per
 combination of plug-ins, which imports each plug-in's kernels under its role's names,
 so that no kernel branches on a law code; numba caches it on disk.
@@ -40,7 +39,6 @@ ROLES: dict[str, tuple[str, ...]] = {
     "friction": ("mech_force", "mech_z_rate", "mech_event", "mech_transition", "mech_friction",
                  "mech_mode_at_rest"),
     "flow": ("flow_rate",),
-    "valve": ("valve_command",),
     "law": ("law_command",),
     "supervisor": ("supervisor_decide",),
 }
@@ -90,8 +88,8 @@ def register(plugin: PlugIn) -> PlugIn:
 
 
 # the modules whose import registers the built-in plug-ins
-_BUILTIN = ("pneumadrive.plant.friction.stick", "pneumadrive.plant.flow",
-            "pneumadrive.plant.valve", "pneumadrive.control.laws", "pneumadrive.control.supervisors")
+_BUILTIN = ("pneumadrive.plant.friction", "pneumadrive.plant.flow",
+            "pneumadrive.control.laws", "pneumadrive.control.supervisors")
 
 
 def _load_builtins() -> None:

@@ -1,8 +1,8 @@
-"""Template of the compiled plant for one (friction, flow, valve) set of plug-ins.
+"""Template of the compiled plant for one (friction, flow) pair of plug-ins.
 
 Not imported as it is: :func:`pneumadrive.loop.build.plant_module` writes a module of
 this text with the marked blocks replaced by the imports of the chosen plug-ins'
-kernels (``mech_*``, ``flow_rate``, ``valve_command``) and by the state-tuple helpers
+kernels (``mech_*``, ``flow_rate``) and by the state-tuple helpers
 derived from :data:`pneumadrive.plant.state.STATE`; numba caches that module.
 
 The plant is integrated by the classical fourth-order Runge-Kutta scheme with a fixed
@@ -40,8 +40,8 @@ def rates(x, mode, u_p, u_n, P, T):
     # the chambers' air: T = T0 theta^2, and the flow's sqrt(T_ref / T) = root0 / theta
     t_p = P.t_ref_p * th_p * th_p
     t_n = P.t_ref_n * th_n * th_n
-    q_p = flow_rate(valve_command(xp, P), p_p, P.root_ref_p / th_p, P, T)
-    q_n = flow_rate(valve_command(xn, P), p_n, P.root_ref_n / th_n, P, T)
+    q_p = flow_rate(xp, p_p, P.root_ref_p / th_p, P, T)
+    q_n = flow_rate(xn, p_n, P.root_ref_n / th_n, P, T)
     dp_p = P.kappa / vol_p * (P.gas_r * t_p * q_p - P.area_p * p_p * v)
     dp_n = P.kappa / vol_n * (P.gas_r * t_n * q_n + P.area_n * p_n * v)
     # d theta / dt = (k - 1) / (2 k) theta (dp / dt) / p

@@ -1,6 +1,6 @@
 """The compiled plant and closed loop for a set of plug-ins (see :mod:`pneumadrive.codegen`).
 
-The plant module is the text of ``_plant_template.py`` with the friction, flow and valve
+The plant module is the text of ``_plant_template.py`` with the friction and flow
 plug-ins' kernels imported under their role's names and the state-tuple helpers derived
 from :data:`~pneumadrive.plant.state.STATE`; the loop module, ``_loop_template.py``
 importing from a plant module and a controller module
@@ -85,27 +85,26 @@ def _load(kind: str, text: str, plugins: list[PlugIn]):
 
 
 @cache
-def plant_module(friction: PlugIn, flow: PlugIn, valve: PlugIn):
+def plant_module(friction: PlugIn, flow: PlugIn):
     """The compiled plant (integrator, events, open loop, generic path) for these plug-ins."""
     text = _template("_plant_template.py")
-    header = f'"""Generated for friction={friction.name}, flow={flow.name}, valve={valve.name}."""\n'
-    text = header + fill(fill(text, "plug-ins", plugin_imports([friction, flow, valve])),
+    header = f'"""Generated for friction={friction.name}, flow={flow.name}."""\n'
+    text = header + fill(fill(text, "plug-ins", plugin_imports([friction, flow])),
                           "state helpers", state_helpers())
-    return load("plant", text, [friction, flow, valve])
+    return load("plant", text, [friction, flow])
 
 
 @cache
-def loop_module(friction: PlugIn, flow: PlugIn, valve: PlugIn, law: PlugIn,
-                supervisor: PlugIn):
+def loop_module(friction: PlugIn, flow: PlugIn, law: PlugIn, supervisor: PlugIn):
     """The compiled closed loop for this plant and this controller."""
-    plant = plant_module(friction, flow, valve)
+    plant = plant_module(friction, flow)
     control = control_module(law, supervisor)
     lines = [f"from {plant.__name__} import (_as_tuple, acceleration, measure_plant, record,"
              " sample, saturate, store)",
              f"from {control.__name__} import control_step"]
     text = _template("_loop_template.py")
-    header = (f'"""Generated for friction={friction.name}, flow={flow.name}, valve={valve.name}, '
+    header = (f'"""Generated for friction={friction.name}, flow={flow.name}, '
               f'law={law.name}, supervisor={supervisor.name}."""\n')
     text = header + fill(text, "plug-ins", lines)
-    return load("loop", text, [friction, flow, valve, law, supervisor])
+    return load("loop", text, [friction, flow, law, supervisor])
 

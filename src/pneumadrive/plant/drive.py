@@ -1,7 +1,7 @@
 """The electropneumatic drive's parameters as the compiled plant reads them (MODEL.md 2).
 
 The plant's record is the core below (geometry, load, air, spool dynamics, supply)
-plus the slots of its plug-ins (friction law, flow stage, valve), packed once per
+plus the slots of its plug-ins (friction law, flow stage), packed once per
 simulation. The kernels that integrate it are in :mod:`pneumadrive.loop.template`.
 """
 
@@ -16,7 +16,6 @@ from ..layout import Record, Slot
 from ..params import Bench
 from ..plugins import PlugIn
 from .flow import flow_plugin, flow_table
-from .valve import valve_plugin
 
 CORE = (
     Slot("mass", "kg", "moving mass M"),
@@ -46,17 +45,16 @@ CORE = (
 )
 
 
-def plant_plugins(bench: Bench) -> tuple[PlugIn, PlugIn, PlugIn]:
-    """(friction, flow, valve) plug-ins of a bench."""
+def plant_plugins(bench: Bench) -> tuple[PlugIn, PlugIn]:
+    """(friction, flow) plug-ins of a bench."""
     from .friction import friction_plugin
 
-    return friction_plugin(bench), flow_plugin(bench), valve_plugin(bench)
+    return friction_plugin(bench), flow_plugin(bench)
 
 
-def plant_record(friction: PlugIn, flow: PlugIn, valve: PlugIn) -> Record:
+def plant_record(friction: PlugIn, flow: PlugIn) -> Record:
     """The declared record of the plant for this set of plug-ins."""
-    return Record(f"plant[{friction.name},{flow.name},{valve.name}]",
-                  CORE + friction.slots + flow.slots + valve.slots)
+    return Record(f"plant[{friction.name},{flow.name}]", CORE + friction.slots + flow.slots)
 
 
 def pack(bench: Bench, t_p0: float, t_n0: float) -> tuple[np.void, np.ndarray]:
@@ -96,16 +94,15 @@ def characteristic(bench: Bench) -> "Callable":
     at p [Pa]; the identification of the control model samples it.
     """
     P, T = pack(bench, bench.supply.supply_temperature, bench.supply.supply_temperature)
-    _, flow, valve = plant_plugins(bench)
+    _, flow = plant_plugins(bench)
     rate = flow.kernel("flow_rate")
-    command = valve.kernel("valve_command")
     root_s = math.sqrt(bench.flow.reference_temperature / bench.supply.supply_temperature)
 
     def q_m(u, p):
         u_b, p_b = np.broadcast_arrays(np.asarray(u, float), np.asarray(p, float))
         out = np.empty(u_b.shape)
         for idx in np.ndindex(u_b.shape):
-            out[idx] = rate(command(u_b[idx], P), p_b[idx], root_s, P, T)
+            out[idx] = rate(u_b[idx], p_b[idx], root_s, P, T)
         return out
 
     return q_m

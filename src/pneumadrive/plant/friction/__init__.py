@@ -1,8 +1,15 @@
-"""Friction laws of the drive, one module each (see :mod:`pneumadrive.plugins`)."""
+"""Friction laws of the drive, one module each; importing this package registers them.
+
+To add a friction law: a module here providing the ``friction`` role's kernels
+(:data:`pneumadrive.plugins.ROLES`) and its :func:`~pneumadrive.plugins.register` call,
+and its import below.
+"""
+
+from . import lugre, stick  # noqa: F401  (registers the plug-ins)
 
 
 def friction_plugin(bench):
-    """The friction plug-in a bench names (``friction.model``, default ``"stick"``)."""
+    """The friction plug-in a bench names (``friction.model``)."""
     from ...plugins import get
 
-    return get("friction", getattr(bench.friction, "model", "stick"), field_name="friction.model")
+    return get("friction", bench.friction.model, field_name="friction.model")
