@@ -82,6 +82,7 @@ def test_stroke_is_never_exceeded(bench, amplitude, freq, restitution, y0):
     assert np.all(np.abs(r["y"]) <= half)
     impacts = r.events_of("impact+", "impact-")
     at_stop = np.abs(r["y"]) == half
+    at_stop[:int(np.argmax(~at_stop))] = False  # it may start there (y0 = +-l/2)
     if restitution == 0.0 and at_stop.any():
         assert impacts  # it got there by an impact, and rests there with v = 0
         assert np.all(r["v"][at_stop & (r["mode"] == 0)] == 0.0)
