@@ -88,7 +88,7 @@ def register(plugin: PlugIn) -> PlugIn:
 
 
 # the modules whose import registers the built-in plug-ins
-_BUILTIN = ("pneumadrive.plant.friction", "pneumadrive.plant.flow",
+_BUILTIN = ("pneumadrive.plant.friction", "pneumadrive.plant.flow", "pneumadrive.plant.lapped",
             "pneumadrive.control.laws", "pneumadrive.control.supervisors")
 
 
