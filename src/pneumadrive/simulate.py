@@ -23,7 +23,8 @@ from .loop.signals import CONTROL_SIGNALS, SIGNALS
 from .params import Bench
 from .plant.drive import pack, plant_plugins
 from .plant.equilibrium import rest_pressures
-from .plant.state import (DISCRETE, EVENT_BUFFER_FULL, EVENT_NAMES, MAX_EVENTS_PER_STEP,
+from .plant.state import (DISCRETE, EVENT_BUFFER_FULL, EVENT_NAMES, EVENT_NOT_LOCATED,
+                          MAX_EVENTS_PER_STEP,
                           NON_FINITE, NON_POSITIVE_PRESSURE, NX, OK, PN, PP, STATE, TH_N, TH_P,
                           TOO_MANY_EVENTS, V, Y)
 from .result import Event, Result
@@ -43,6 +44,7 @@ _STATUS = {
     TOO_MANY_EVENTS: f"more than {MAX_EVENTS_PER_STEP} friction or end-stop events in one "
                      "integration step (Zeno behaviour; try a smaller step)",
     EVENT_BUFFER_FULL: "the event buffer is full",
+    EVENT_NOT_LOCATED: "an event could not be located within the time tolerance",
 }
 
 

@@ -7,8 +7,9 @@ derived from :data:`pneumadrive.plant.state.STATE`; numba caches that module.
 
 The plant is integrated by the classical fourth-order Runge-Kutta scheme with a fixed
 step aligned on the controller's samples (``sample_time / substeps``). Friction and
-end-stop events are located inside a step by regula falsi (Illinois) on the step
-fraction, redoing the Runge-Kutta step from the step's start, so that each event time is
+end-stop events are located inside a step by regula falsi (Illinois, then bisection:
+:mod:`pneumadrive.plant.events`) on the step fraction, redoing the Runge-Kutta step from
+the step's start, so that each event time is
 as accurate as the scheme; the step then goes on from the event to the step's end
 (MODEL.md section 3).
 
@@ -24,8 +25,10 @@ import numpy as np
 
 from pneumadrive._compile import kernel
 from pneumadrive.plant.chamber import chamber_temperatures, chamber_volumes
+from pneumadrive.plant.events import ILLINOIS_STEPS, MAX_STEPS, START_HALVINGS
 from pneumadrive.plant.mechanics import applied_force
-from pneumadrive.plant.state import (EVENT_BUFFER_FULL, EVENT_TIME_TOL, MAX_EVENTS_PER_STEP,
+from pneumadrive.plant.state import (EVENT_BUFFER_FULL, EVENT_NOT_LOCATED, EVENT_TIME_TOL,
+                                     MAX_EVENTS_PER_STEP,
                                      NON_FINITE, NON_POSITIVE_PRESSURE, NX, OK, PN, PP,
                                      TOO_MANY_EVENTS, V, XN, XP, Y, Z)
 from pneumadrive.sensing.sensors import measure, velocity_stage
@@ -67,53 +70,29 @@ def rk4_step(x, mode, h, u_p, u_n, P, T):
 
 
 @kernel
-def locate(which, x, mode, stop, h, u_p, u_n, P, T, x_end, g_end):
-    """(fraction of the step h at which event ``which`` happens, the state there).
+def _step_to(frac, args, T):
+    x, mode, h, u_p, u_n, P, which, stop = args
+    return rk4_step(x, mode, frac * h, u_p, u_n, P, T)
 
-    The root is bracketed between a fraction with g >= 0 and one with g < 0 (at first the
-    step's end), and the returned fraction is on the g <= 0 side of the bracket. A zero
-    at the step's start (right after a transition) is first bracketed inside the step.
-    """
-    lo = 0.0
-    g_lo = mech_event(which, x, mode, stop, P)
-    hi = 1.0
-    g_hi = g_end
-    x_hi = x_end
-    if g_lo <= 0.0:
-        found = False
-        frac = 0.5
-        for _ in range(45):
-            x_try = rk4_step(x, mode, frac * h, u_p, u_n, P, T)
-            g = mech_event(which, x_try, mode, stop, P)
-            if g > 0.0:
-                lo, g_lo, found = frac, g, True
-                break
-            hi, g_hi, x_hi = frac, g, x_try
-            frac *= 0.5
-        if not found:
-            return hi, x_hi
-    side = 0
-    for _ in range(100):
-        if (hi - lo) * h <= EVENT_TIME_TOL:
-            break
-        frac = hi - g_hi * (hi - lo) / (g_hi - g_lo)
-        if not (lo < frac < hi):
-            frac = 0.5 * (lo + hi)
-        x_try = rk4_step(x, mode, frac * h, u_p, u_n, P, T)
-        g = mech_event(which, x_try, mode, stop, P)
-        if g <= 0.0:
-            hi, g_hi, x_hi = frac, g, x_try
-            if g == 0.0:
-                break
-            if side == -1:
-                g_lo *= 0.5
-            side = -1
-        else:
-            lo, g_lo = frac, g
-            if side == 1:
-                g_hi *= 0.5
-            side = 1
-    return hi, x_hi
+
+@kernel
+def _value_at(state, args, T):
+    x, mode, h, u_p, u_n, P, which, stop = args
+    return mech_event(which, state, mode, stop, P)
+
+
+@kernel
+def locate(which, x, mode, stop, h, u_p, u_n, P, T, x_end, g_end):
+    """(fraction of the step h at which event ``which`` happens, the state there,
+    converged): :func:`pneumadrive.plant.events.locate_event` on this step (its source is
+    placed below, calling _step_to and _value_at)."""
+    args = (x, mode, h, u_p, u_n, P, which, stop)
+    return locate_event(args, T, mech_event(which, x, mode, stop, P), x_end, g_end, h,
+                        EVENT_TIME_TOL)
+
+
+# <event locator>
+# </event locator>
 
 
 @kernel(inline=True)
@@ -149,7 +128,10 @@ def _advance_with_events(x, D, t, h, u_p, u_n, P, T, ev_t, ev_kind, ev_count):
         for which in range(2):
             g = mech_event(which, x_end, mode, stop, P)
             if g < 0.0:
-                f, x_ev = locate(which, x, mode, stop, remaining, u_p, u_n, P, T, x_end, g)
+                f, x_ev, converged = locate(which, x, mode, stop, remaining, u_p, u_n, P, T,
+                                            x_end, g)
+                if not converged:
+                    return EVENT_NOT_LOCATED, x
                 if f < frac:
                     frac, first, x_best = f, which, x_ev
         if first < 0:

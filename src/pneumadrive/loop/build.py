@@ -14,6 +14,7 @@ from pathlib import Path
 
 from ..codegen import fill, load, plugin_imports
 from ..control.builtin import control_module
+from ..plant.events import compiled_source
 from ..plant.state import STATE
 from ..plugins import PlugIn
 
@@ -89,8 +90,9 @@ def plant_module(friction: PlugIn, flow: PlugIn):
     """The compiled plant (integrator, events, open loop, generic path) for these plug-ins."""
     text = _template("_plant_template.py")
     header = f'"""Generated for friction={friction.name}, flow={flow.name}."""\n'
-    text = header + fill(fill(text, "plug-ins", plugin_imports([friction, flow])),
-                          "state helpers", state_helpers())
+    text = fill(fill(text, "plug-ins", plugin_imports([friction, flow])),
+                "state helpers", state_helpers())
+    text = header + fill(text, "event locator", [compiled_source("_step_to", "_value_at")])
     return load("plant", text, [friction, flow])
 
 

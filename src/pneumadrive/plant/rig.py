@@ -16,9 +16,9 @@ import numpy as np
 from ..errors import ParameterError, SimulationError
 from ..params import Friction
 from ..result import Event, Result
+from .events import locate_event
 from .friction.stick import mode_at_rest, resting_friction, sliding_friction
-
-EVENT_TIME_TOL = 1e-13
+from .state import EVENT_TIME_TOL
 
 
 def friction_rig(friction: Friction, mass: float, force: Callable[[float, float, float], float],
@@ -33,7 +33,10 @@ def friction_rig(friction: Friction, mass: float, force: Callable[[float, float,
     mass : float
         [kg], > 0.
     force : callable
-        The applied force F(t [s], x [m], v [m/s]) -> [N].
+        The applied force F(t [s], x [m], v [m/s]) -> [N], or F(t, x, v, mode) with the
+        friction mode (+1, 0, -1): while sliding in a direction, the force is always
+        evaluated with that mode, also at v = 0 in the first stage of a slip, so a force
+        that depends on the sliding direction keeps the scheme's order.
     duration, step : float
         [s]; the fixed integration step (events are located inside it).
     position, velocity : float
@@ -52,6 +55,17 @@ def friction_rig(friction: Friction, mass: float, force: Callable[[float, float,
         raise ParameterError(f"step = {step!r} s, duration = {duration!r} s: need 0 < step <= duration")
     if viscous < 0:
         raise ParameterError(f"viscous = {viscous!r} N s/m: allowed range [0, inf) N s/m")
+    import inspect
+
+    try:
+        with_mode = len(inspect.signature(force).parameters) >= 4
+    except (TypeError, ValueError):
+        with_mode = False
+    user_force = force
+
+    def force(t, x, v, mode):  # noqa: F811 (the user's force, always given the mode)
+        return user_force(t, x, v, mode) if with_mode else user_force(t, x, v)
+
     fs_p, fs_n = friction.static_force_pos, friction.static_force_neg
     fc_p, fc_n, c = friction.coulomb_force_pos, friction.coulomb_force_neg, friction.stribeck_constant
 
@@ -59,7 +73,7 @@ def friction_rig(friction: Friction, mass: float, force: Callable[[float, float,
         if mode == 0:
             return 0.0
         dry = sliding_friction(v, mode, fs_p, fs_n, fc_p, fc_n, c)
-        return (force(t, x, v) - viscous * v - dry) / mass
+        return (force(t, x, v, mode) - viscous * v - dry) / mass
 
     def rk4(t, x, v, mode, h):
         if mode == 0:
@@ -78,7 +92,7 @@ def friction_rig(friction: Friction, mass: float, force: Callable[[float, float,
         # the same event functions as the drive: < 0 means the event has happened
         if mode != 0:
             return (mode * v,)
-        f = force(t, x, 0.0)
+        f = force(t, x, 0.0, 0)
         return (fs_p - f, f + fs_n)
 
     n = int(round(duration / step))
@@ -86,10 +100,10 @@ def friction_rig(friction: Friction, mass: float, force: Callable[[float, float,
     cols = np.zeros((n + 1, 5))
     events: list[Event] = []
     x, v = float(position), float(velocity)
-    mode = int(np.sign(v)) if v != 0 else int(mode_at_rest(force(0.0, x, 0.0), fs_p, fs_n, 0))
+    mode = int(np.sign(v)) if v != 0 else int(mode_at_rest(force(0.0, x, 0.0, 0), fs_p, fs_n, 0))
 
     def record(k, t):
-        f = force(t, x, v)
+        f = force(t, x, v, mode)
         dry = resting_friction(f, fs_p, fs_n) if mode == 0 else sliding_friction(
             v, mode, fs_p, fs_n, fc_p, fc_n, c)
         cols[k] = (x, v, f, dry, mode)
@@ -105,10 +119,16 @@ def friction_rig(friction: Friction, mass: float, force: Callable[[float, float,
             best = None
             for i, g in enumerate(g_end):
                 if g < 0.0:
-                    frac, (xe, ve) = _locate(
-                        lambda f: rk4(t, x, v, mode, f * remaining),
-                        lambda s, f, i=i: event_values(t + f * remaining, s[0], s[1], mode)[i],
-                        g_start[i], g, remaining)
+                    # the state carries its fraction of the step, for the event function
+                    frac, (xe, ve, _), converged = locate_event(
+                        lambda f, a, d: (*rk4(t, x, v, mode, f * remaining), f),
+                        lambda s, a, d, i=i: event_values(t + s[2] * remaining, s[0], s[1],
+                                                          mode)[i],
+                        (), None, g_start[i], (x1, v1, 1.0), g, remaining, EVENT_TIME_TOL)
+                    if not converged:
+                        raise SimulationError("an event could not be located within "
+                                              f"{EVENT_TIME_TOL:g} s", time=t,
+                                              state={"x": x, "v": v})
                     if best is None or frac < best[0]:
                         best = (frac, i, xe, ve)
             if best is None:
@@ -122,7 +142,7 @@ def friction_rig(friction: Friction, mass: float, force: Callable[[float, float,
                 events.append(Event(t, "breakaway+" if mode > 0 else "breakaway-"))
             else:
                 v = 0.0
-                new = int(mode_at_rest(force(t, x, 0.0), fs_p, fs_n, 0))
+                new = int(mode_at_rest(force(t, x, 0.0, 0), fs_p, fs_n, 0))
                 kind = ("stick" if new == 0 else "reversal" if new != mode
                         else "breakaway+" if new > 0 else "breakaway-")
                 mode = new
@@ -139,48 +159,3 @@ def friction_rig(friction: Friction, mass: float, force: Callable[[float, float,
     names = (("x", "m"), ("v", "m/s"), ("F_a", "N"), ("F_f", "N"), ("mode", "1"))
     return Result(t=t_out, signals={nm: cols[:, i].copy() for i, (nm, _) in enumerate(names)},
                   units=dict(names), events=events, sample_time=step, info={"rig": True})
-
-
-def _locate(step_to, value_at, g_start, g_end, h):
-    """(fraction, state) of the first zero of an event function inside a step.
-
-    ``step_to(f)`` is the state after the fraction f of the step, ``value_at(state, f)``
-    the event function there; g_start >= 0 > g_end (a zero at the start is bracketed
-    inside first). Regula falsi with the Illinois modification, as in the drive.
-    """
-    lo, g_lo, hi, g_hi = 0.0, g_start, 1.0, g_end
-    s_hi = step_to(1.0)
-    if g_lo <= 0.0:
-        frac = 0.5
-        for _ in range(45):
-            s = step_to(frac)
-            g = value_at(s, frac)
-            if g > 0.0:
-                lo, g_lo = frac, g
-                break
-            hi, g_hi, s_hi = frac, g, s
-            frac *= 0.5
-        else:
-            return hi, s_hi
-    side = 0
-    for _ in range(100):
-        if (hi - lo) * h <= EVENT_TIME_TOL:
-            break
-        frac = hi - g_hi * (hi - lo) / (g_hi - g_lo)
-        if not lo < frac < hi:
-            frac = 0.5 * (lo + hi)
-        s = step_to(frac)
-        g = value_at(s, frac)
-        if g <= 0.0:
-            hi, g_hi, s_hi = frac, g, s
-            if g == 0.0:
-                break
-            if side == -1:
-                g_lo *= 0.5
-            side = -1
-        else:
-            lo, g_lo = frac, g
-            if side == 1:
-                g_hi *= 0.5
-            side = 1
-    return hi, s_hi
