@@ -1,6 +1,6 @@
 """An independent reference solution of the drive, for the tests and the benchmark.
 
-The drive's equations (PHYSICS.md section 2) written again in plain Python, from the
+The drive's equations (docs/MODEL.md section 2) written again in plain Python, from the
 bench's parameters, and solved by SciPy's ``solve_ivp`` (DOP853) restarted at every
 sample (zero-order hold) with terminal events for the friction and end-stop transitions.
 It shares no code with the compiled plant; only the parameters are common.

@@ -15,7 +15,7 @@ LAWS = ("backstepping", "sliding", "supertwisting", "pid")
 def test_each_law_slips_alone_and_not_under_the_supervisor(law, seed):
     alone = load_scenario(law)
     held = load_scenario(f"{law}-switching")
-    assert not alone.sensors.ideal and alone.controller["position_law"] == law
+    assert not alone.sensors.ideal and alone.controller.position_law == law
     m_alone = run_scenario(alone.with_sensors(alone.sensors.with_seed(seed))).metrics
     m_held = run_scenario(held.with_sensors(held.sensors.with_seed(seed))).metrics
     print(f"{law} seed {seed}: alone {len(m_alone['slip_events'])} slips, static "

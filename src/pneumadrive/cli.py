@@ -151,16 +151,14 @@ def _with_sensors(scn, choice: str):
 
 
 def _paper_values(scn) -> dict:
-    from .units import parse_quantity
-
     p = scn.paper
     out = {}
-    if "max_dynamic_error" in p:
-        out["max_dynamic_error_m"] = parse_quantity("paper.max_dynamic_error", p["max_dynamic_error"], "m")
-    if "mean_static_error" in p:
-        out["mean_static_error_m"] = parse_quantity("paper.mean_static_error", p["mean_static_error"], "m")
-    if "slip_events" in p:
-        out["slip_events_t"] = [parse_quantity("paper.slip_events", x, "s") for x in p["slip_events"]]
+    if p.max_dynamic_error is not None:
+        out["max_dynamic_error_m"] = p.max_dynamic_error
+    if p.mean_static_error is not None:
+        out["mean_static_error_m"] = p.mean_static_error
+    if p.slip_events is not None:
+        out["slip_events_t"] = list(p.slip_events)
     return out
 
 

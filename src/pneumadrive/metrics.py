@@ -1,4 +1,4 @@
-"""How pneumadrive measures an experiment (PHYSICS.md section 8). Takes a Result only.
+"""How pneumadrive measures an experiment (docs/MODEL.md section 8). Takes a Result only.
 
 Static phases are the runs of samples with v_d = 0 that follow a move (the rest before
 the first move is not a static phase of the experiment). Errors and drifts are taken
@@ -8,31 +8,35 @@ after a settling time from the phase's start.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
 from .errors import ParameterError
+from .params import _q, _Section
 from .result import Result
 
 
 @dataclass(frozen=True)
-class MetricOptions:
-    """settling_time [s] before static-phase statistics. A detected slip is a measured
+class MetricOptions(_Section):
+    """How an experiment is measured (the one place of these defaults).
+
+    settling_time [s] before static-phase statistics. A detected slip is a measured
     speed, averaged over detect_window [s], above detect_speed [m/s] after at least
-    detect_still [s] below it. Pressures are averaged over smoothing [s] for the drift."""
+    detect_still [s] below it. Pressures are averaged over smoothing [s] for the drift.
+    """
 
-    settling_time: float = 0.5
-    detect_speed: float = 3e-3
-    detect_still: float = 0.05
-    detect_window: float = 0.01
-    smoothing: float = 0.2
-
-    def __post_init__(self) -> None:
-        for name in ("settling_time", "detect_speed", "detect_still", "detect_window",
-                     "smoothing"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v >= 0):
-                raise ParameterError(f"metrics.{name} = {v!r}: must be >= 0")
+    section: ClassVar[str] = "metrics"
+    settling_time: float = _q("s", 0.0, 1e6, doc="settling before static statistics",
+                              default=0.5)
+    detect_speed: float = _q("m/s", 0.0, 10.0, lo_open=True,
+                             doc="speed of a detected slip", default=2e-3)
+    detect_still: float = _q("s", 0.0, 1e3, doc="standstill before a detected slip",
+                             default=0.05)
+    detect_window: float = _q("s", 0.0, 1e3, doc="averaging window of the measured speed",
+                              default=0.01)
+    smoothing: float = _q("s", 0.0, 1e3, doc="smoothing of the pressures for the drift",
+                          default=0.2)
 
 
 def static_phases(result: Result) -> list[tuple[int, int]]:

@@ -96,7 +96,7 @@ class _Section:
             elif "unit" in f.metadata and value is not None:
                 out[f.name] = format_quantity(value, f.metadata["unit"])
             elif value is not None:
-                out[f.name] = str(value)
+                out[f.name] = value
         return out
 
     def with_changes(self, **changes) -> "_Section":
@@ -115,7 +115,7 @@ class _Section:
 
 @dataclass(frozen=True)
 class Cylinder(_Section):
-    """Double-acting single-rod cylinder (PHYSICS.md section 1)."""
+    """Double-acting single-rod cylinder (docs/MODEL.md section 1)."""
 
     section: ClassVar[str] = "cylinder"
     stroke: float = _q("m", 0.0, 10.0, lo_open=True, doc="stroke l; y in [-l/2, l/2]")
@@ -265,7 +265,7 @@ class Valve(_Section):
 class FlowStage(_Section):
     """Static characteristic q_m(u, p) of each valve's flow stage.
 
-    The analytic map is a supply and an exhaust ISO 6358 orifice (PHYSICS.md section 2);
+    The analytic map is a supply and an exhaust ISO 6358 orifice (docs/MODEL.md section 2.2);
     ``map_file`` (a CSV of a measured map, path relative to the parameter file) replaces
     it when given. A measured map is used as measured (at its bench's temperature): the
     plant applies no temperature correction to it, unlike the analytic map, whose
@@ -375,6 +375,10 @@ class Bench:
             sections[sec] = sections[sec].with_changes(**kw)
         return Bench(**sections, base_dir=self.base_dir)
 
+    def to_dict(self) -> dict[str, dict]:
+        """The bench as plain data, section by section (values with units)."""
+        return {name: getattr(self, name).to_dict() for name in _SECTIONS}
+
     @classmethod
     def from_dict(cls, data: dict, *, base_dir: Path | None = None) -> "Bench":
         unknown = sorted(set(data) - set(_SECTIONS))
@@ -414,7 +418,12 @@ class Bench:
         for name in _SECTIONS:
             lines.append(f"\n[{name}]")
             for key, value in getattr(self, name).to_dict().items():
-                lines.append(f'{key} = "{value}"' if not _is_number(value) else f"{key} = {value}")
+                if isinstance(value, bool):
+                    lines.append(f"{key} = {'true' if value else 'false'}")
+                elif isinstance(value, (int, float)) or _is_number(value):
+                    lines.append(f"{key} = {value}")
+                else:
+                    lines.append(f'{key} = "{value}"')
         text = "\n".join(lines) + "\n"
         if path is not None:
             Path(path).write_text(text, encoding="utf-8")

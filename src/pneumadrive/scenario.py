@@ -1,37 +1,44 @@
 """Experiments described in TOML: bench, trajectory, controller, simulation, metrics.
 
 A scenario is a file or the name of one shipped with the package (``paper-fig9``,
-``paper-fig10``). Its tables: ``[controller]`` (law and gains), ``[trajectory]``,
+``paper-fig10``, ...). Its tables: ``[controller]`` (law and gains), ``[trajectory]``,
 optional ``[sensors]`` (``chain = "bench"`` or ``"ideal"``, and the chain's parameters),
 ``[simulation]``, ``[identification]``, ``[metrics]``, ``[initial]`` and ``[paper]``
 (the values the paper reports, for comparison); ``bench`` names a bench file (relative
-to the scenario) or ``"default"``.
+to the scenario), ``"default"``, or is a table of the bench's sections.
+
+A :class:`Scenario` is parsed and validated whole when it is loaded; it round-trips
+through :meth:`Scenario.to_dict` / :meth:`Scenario.from_dict` and TOML, and
+:meth:`Scenario.replace` changes any dotted parameter (``"bench.friction.static_force_pos"``,
+``"controller.eps1"``, ``"sensors.seed"``, ``"trajectory.end"``, ``"metrics.settling_time"``,
+...), with units. Every default is the one of its dataclass.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from importlib import resources
 from pathlib import Path
+from typing import Any, ClassVar
 
-from .control.laws import POSITION_LAWS, PositionGains
-from .control.model import ControlModel, identify
+from .control.laws import POSITION_LAWS, LawGains, PositionGains
+from .control.model import ControlModel, IdentificationGrid, identify
 from .control.supervisors import SwitchingParams, SwitchingSupervisor
 from .errors import ParameterError
 from .metrics import MetricOptions, compute_metrics
-from .params import Bench, default_bench
+from .params import Bench, _q, _Section, default_bench
 from .result import Result
 from .sensing.sensors import SensorChain
-from .simulate import DEFAULT_SUBSTEPS, InitialState, simulate
+from .simulate import DEFAULT_SAMPLE_TIME, DEFAULT_SUBSTEPS, InitialState, simulate
 from .trajectory import Trajectory
-from .units import parse_quantity
+from .units import format_quantity, parse_quantity
 
 LAWS = ("position", "switching")
-_TOP = {"name", "title", "description", "bench", "controller", "trajectory", "simulation",
-        "identification", "metrics", "initial", "paper", "sensors"}
 CHAINS = ("bench", "ideal")
+_TOP = ("name", "title", "description", "bench", "controller", "trajectory", "simulation",
+        "identification", "metrics", "initial", "paper", "sensors")
 
 
 def builtin_scenarios() -> list[str]:
@@ -40,45 +47,323 @@ def builtin_scenarios() -> list[str]:
     return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
 
 
+# --- the controller -------------------------------------------------------------------
+
+def _gain_fields(gains_cls: type[LawGains]) -> list[str]:
+    return [f.name for f in fields(gains_cls) if "unit" in f.metadata]
+
+
+def _law_keys(name: str) -> dict[str, str]:
+    """A law's keys in a scenario file -> its gains' field names."""
+    gains = POSITION_LAWS[name].plugin.extra["gains"]
+    names = _gain_fields(gains)
+    keys = {k: v for k, v in gains.aliases.items() if v in names}
+    keys.update({n: n for n in names if n not in keys.values()})
+    return keys
+
+
+_SWITCHING_KEYS = tuple(f.name for f in fields(SwitchingParams))
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """The ``[controller]`` table, typed: the law, the position law and its gains, and
+    the switching supervisor's parameters (``law = "switching"`` only)."""
+
+    law: str = "position"
+    position_law: str = "linearising"
+    gains: LawGains = field(default_factory=PositionGains)
+    switching: SwitchingParams | None = None
+
+    def __post_init__(self) -> None:
+        if self.law not in LAWS:
+            raise ParameterError(f"controller.law = {self.law!r}: must be one of {LAWS}")
+        if self.position_law not in POSITION_LAWS:
+            raise ParameterError(f"controller.position_law = {self.position_law!r}: must be "
+                                 f"one of {tuple(POSITION_LAWS)}")
+        gains_cls = POSITION_LAWS[self.position_law].plugin.extra["gains"]
+        if not isinstance(self.gains, gains_cls):
+            raise ParameterError(f"controller gains: expected {gains_cls.__name__} for "
+                                 f"position_law = {self.position_law!r}")
+        if self.law == "switching" and self.switching is None:
+            object.__setattr__(self, "switching", SwitchingParams())
+        if self.law == "position" and self.switching is not None:
+            raise ParameterError("controller: switching parameters need law = 'switching'")
+
+    @classmethod
+    def from_dict(cls, table: dict) -> "ControllerSpec":
+        if not isinstance(table, dict):
+            raise ParameterError("[controller]: expected a table")
+        law = table.get("law")
+        if law not in LAWS:
+            raise ParameterError(f"controller.law = {law!r}: must be one of {LAWS}")
+        name = table.get("position_law", "linearising")
+        if name not in POSITION_LAWS:
+            raise ParameterError(f"controller.position_law = {name!r}: must be one of "
+                                 f"{tuple(POSITION_LAWS)}")
+        keys = _law_keys(name)
+        allowed = {"law", "position_law"} | set(keys)
+        if name == "linearising":
+            allowed.add("poles")
+        if law == "switching":
+            allowed |= set(_SWITCHING_KEYS)
+        every = {"poles"} | set(_SWITCHING_KEYS) | {k for n in POSITION_LAWS for k in _law_keys(n)}
+        for key in sorted(table):
+            if key in allowed:
+                continue
+            if key in every:
+                raise ParameterError(f"controller.{key}: not a gain of position_law = "
+                                     f"{name!r} with law = {law!r}")
+            raise ParameterError(f"controller.{key}: unknown key; allowed: "
+                                 f"{', '.join(sorted(allowed))}")
+        gains_cls = POSITION_LAWS[name].plugin.extra["gains"]
+        if "poles" in table:
+            if any(k in table for k in ("k_y", "k_v", "k_a")):
+                raise ParameterError("controller: give either poles or k_y, k_v, k_a, not both")
+            gains = PositionGains.from_poles([parse_quantity("controller.poles", p, "1/s")
+                                              for p in table["poles"]])
+        else:
+            gains = gains_cls.from_dict({keys[k]: table[k] for k in keys if k in table})
+        switching = None
+        if law == "switching":
+            switching = SwitchingParams.from_dict({k: table[k] for k in _SWITCHING_KEYS
+                                                   if k in table})
+        return cls(law=law, position_law=name, gains=gains, switching=switching)
+
+    def to_dict(self) -> dict:
+        out: dict[str, Any] = {"law": self.law, "position_law": self.position_law}
+        back = {v: k for k, v in _law_keys(self.position_law).items()}
+        for key, value in self.gains.to_dict().items():
+            out[back[key]] = value
+        if self.switching is not None:
+            out.update(self.switching.to_dict())
+        return out
+
+    def with_changes(self, **changes) -> "ControllerSpec":
+        """A copy with keys of the ``[controller]`` table changed (validated)."""
+        table = self.to_dict()
+        if "position_law" in changes and changes["position_law"] != self.position_law:
+            table = {k: v for k, v in table.items() if k in ("law",) + _SWITCHING_KEYS}
+        if changes.get("law") == "position":
+            table = {k: v for k, v in table.items() if k not in _SWITCHING_KEYS}
+        if "poles" in changes:
+            table = {k: v for k, v in table.items() if k not in ("k_y", "k_v", "k_a")}
+        if "eps1" in changes and "eps_back" not in changes and self.switching is not None \
+                and self.switching.eps_back == 10.0 * self.switching.eps1:
+            table.pop("eps_back", None)  # eps_back stays at its default, 10 eps1
+        table.update(changes)
+        return ControllerSpec.from_dict(table)
+
+    def build(self, bench: Bench, model: ControlModel, sample_time: float):
+        """The controller on the identified model."""
+        position = POSITION_LAWS[self.position_law](bench, model, self.gains,
+                                                    sample_time=sample_time)
+        if self.law == "position":
+            return position
+        return SwitchingSupervisor(position, **{f.name: getattr(self.switching, f.name)
+                                                for f in fields(SwitchingParams)})
+
+
+# --- the other tables -----------------------------------------------------------------
+
+@dataclass(frozen=True)
+class PaperValues(_Section):
+    """What the paper reports for the experiment (``[paper]``), for comparison."""
+
+    section: ClassVar[str] = "paper"
+    figure: str | None = None
+    max_dynamic_error: float | None = _q("m", 0.0, 1.0, default=None)
+    mean_static_error: float | None = _q("m", 0.0, 1.0, default=None)
+    slip_events: tuple[float, ...] | None = None
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "PaperValues":
+        data = dict(data)
+        slips = data.pop("slip_events", None)
+        base = super(PaperValues, cls).from_dict(data)
+        if slips is None:
+            return base
+        if not isinstance(slips, list):
+            raise ParameterError("paper.slip_events: expected a list of times")
+        return dataclasses.replace(base, slip_events=tuple(
+            parse_quantity("paper.slip_events", x, "s") for x in slips))
+
+    def to_dict(self) -> dict:
+        out = {k: v for k, v in super().to_dict().items() if k != "slip_events"}
+        if self.slip_events is not None:
+            out["slip_events"] = [format_quantity(t, "s") for t in self.slip_events]
+        return out
+
+
+_INITIAL_UNITS = {"position": "m", "velocity": "m/s", "pressure_p": "Pa", "pressure_n": "Pa",
+                  "temperature_p": "K", "temperature_n": "K"}
+
+
+def _initial(table: dict) -> InitialState:
+    if not isinstance(table, dict):
+        raise ParameterError("[initial]: expected a table")
+    for key in table:
+        if key not in _INITIAL_UNITS:
+            raise ParameterError(f"initial.{key}: unknown key; allowed: "
+                                 f"{', '.join(_INITIAL_UNITS)}")
+    return InitialState(**{k: parse_quantity(f"initial.{k}", v, _INITIAL_UNITS[k])
+                           for k, v in table.items()})
+
+
+def _initial_dict(initial: InitialState) -> dict:
+    defaults = InitialState()
+    return {f.name: format_quantity(getattr(initial, f.name), _INITIAL_UNITS[f.name])
+            for f in fields(initial) if getattr(initial, f.name) != getattr(defaults, f.name)}
+
+
+def _sensors(table) -> SensorChain:
+    if not isinstance(table, dict):
+        raise ParameterError("[sensors]: expected a table")
+    table = dict(table)
+    chain = table.pop("chain", "bench")
+    if chain not in CHAINS:
+        raise ParameterError(f"sensors.chain = {chain!r}: must be one of {CHAINS}")
+    if "ideal" in table:
+        raise ParameterError("sensors.ideal: use chain = \"ideal\" or \"bench\"")
+    if chain == "ideal":
+        if set(table) - {"seed"}:
+            raise ParameterError(f"sensors.{sorted(set(table) - {'seed'})[0]}: not used with "
+                                 "chain = \"ideal\"")
+        return SensorChain.ideal_sensors()
+    return SensorChain.from_dict(table)
+
+
+def _sensors_dict(chain: SensorChain) -> dict:
+    if chain.ideal:
+        return {"chain": "ideal"}
+    out = {"chain": "bench"}
+    out.update({k: v for k, v in chain.to_dict().items() if k != "ideal"})
+    out["seed"] = chain.seed
+    return out
+
+
+def _table(data: dict, key: str) -> dict:
+    table = data.get(key, {})
+    if not isinstance(table, dict):
+        raise ParameterError(f"[{key}]: expected a table")
+    return table
+
+
+# --- the scenario ---------------------------------------------------------------------
+
 @dataclass(frozen=True)
 class Scenario:
+    """One experiment: the bench, the trajectory, the controller, the measurement chain,
+    the simulation's sample time and step, the identification grid, the metrics' options,
+    the initial state, and what the paper reports."""
+
     name: str
     title: str
     bench: Bench
     trajectory: Trajectory
-    controller: dict
-    sample_time: float = 1e-3
+    controller: ControllerSpec
+    sample_time: float = DEFAULT_SAMPLE_TIME
     substeps: int = DEFAULT_SUBSTEPS
-    identification: dict = field(default_factory=dict)
+    identification: IdentificationGrid = field(default_factory=IdentificationGrid)
     metrics: MetricOptions = field(default_factory=MetricOptions)
     initial: InitialState = field(default_factory=InitialState)
-    paper: dict = field(default_factory=dict)
+    paper: PaperValues = field(default_factory=PaperValues)
     sensors: SensorChain = field(default_factory=SensorChain.ideal_sensors)
+    description: str = ""
 
+    def __post_init__(self) -> None:
+        if not (isinstance(self.sample_time, float) and 0.0 < self.sample_time <= 0.1):
+            raise ParameterError(f"simulation.sample_time = {self.sample_time!r} s: allowed "
+                                 "range (0, 0.1] s")
+        if isinstance(self.substeps, bool) or not isinstance(self.substeps, int) \
+                or not 1 <= self.substeps <= 10_000:
+            raise ParameterError(f"simulation.substeps = {self.substeps!r}: expected an "
+                                 "integer in [1, 10000]")
+        if not isinstance(self.controller, ControllerSpec):
+            raise ParameterError("controller: expected a ControllerSpec")
+
+    # -- changes --
     def with_bench(self, bench: Bench) -> "Scenario":
-        import dataclasses
-
         return dataclasses.replace(self, bench=bench)
 
     def with_controller(self, **changes) -> "Scenario":
-        import dataclasses
-
-        return dataclasses.replace(self, controller={**self.controller, **changes})
+        """A copy with ``[controller]`` keys changed, validated (``eps1="0.5 mm"``)."""
+        return dataclasses.replace(self, controller=self.controller.with_changes(**changes))
 
     def with_sensors(self, sensors: SensorChain) -> "Scenario":
-        import dataclasses
-
         return dataclasses.replace(self, sensors=sensors)
 
+    def replace(self, **changes) -> "Scenario":
+        """A copy with dotted parameters changed, values with or without units (None
+        restores a table key's default)::
 
-def _table(data: dict, key: str, allowed: set[str], where: str) -> dict:
-    table = data.get(key, {})
-    if not isinstance(table, dict):
-        raise ParameterError(f"{where}[{key}]: expected a table")
-    unknown = sorted(set(table) - allowed)
-    if unknown:
-        raise ParameterError(f"{key}.{unknown[0]}: unknown key; allowed: {', '.join(sorted(allowed))}")
-    return table
+            scn.replace(**{"bench.friction.static_force_pos": "160 N",
+                           "controller.eps1": "0.5 mm", "sensors.seed": 3,
+                           "trajectory.end": "30 s", "metrics.settling_time": "1 s"})
+        """
+        data = self.to_dict()
+        bench_changes = {}
+        for dotted, value in changes.items():
+            head, _, rest = dotted.partition(".")
+            if head == "bench" and rest:
+                bench_changes[rest] = value
+            elif head in ("name", "title", "description") and not rest:
+                data[head] = value
+            elif head in ("controller", "trajectory", "simulation", "identification",
+                          "metrics", "initial", "paper", "sensors") and rest and "." not in rest:
+                if value is None:  # back to the default
+                    data.get(head, {}).pop(rest, None)
+                else:
+                    data.setdefault(head, {})[rest] = value
+            else:
+                raise ParameterError(f"{dotted}: unknown parameter; give a dotted name under "
+                                     f"{', '.join(_TOP)}")
+        if "controller" in data and set(changes) & {f"controller.{k}" for k in data["controller"]}:
+            spec = self.controller.with_changes(**{k.partition(".")[2]: v for k, v in
+                                                   changes.items() if k.startswith("controller.")})
+            data["controller"] = spec.to_dict()
+        if "sensors" in data and "sensors.chain" in changes and changes["sensors.chain"] == "ideal":
+            data["sensors"] = {"chain": "ideal"}
+        bench = self.bench.replace(**bench_changes) if bench_changes else self.bench
+        data.pop("bench")
+        return _parse(data, bench=bench, base=self.bench.base_dir)
+
+    # -- data --
+    def to_dict(self) -> dict:
+        """The scenario as plain data (a dict a TOML file holds), values with units."""
+        sim = {"sample_time": format_quantity(self.sample_time, "s"), "substeps": self.substeps}
+        out = {"name": self.name, "title": self.title}
+        if self.description:
+            out["description"] = self.description
+        out.update({
+            "bench": self.bench.to_dict(),
+            "controller": self.controller.to_dict(),
+            "trajectory": self.trajectory.to_dict(),
+            "simulation": sim,
+            "identification": self.identification.to_dict(),
+            "metrics": self.metrics.to_dict(),
+            "sensors": _sensors_dict(self.sensors),
+        })
+        initial = _initial_dict(self.initial)
+        if initial:
+            out["initial"] = initial
+        paper = self.paper.to_dict()
+        if paper:
+            out["paper"] = paper
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict, *, base: Path | None = None) -> "Scenario":
+        """A scenario from plain data (what :meth:`to_dict` gives or a TOML file holds);
+        ``base`` is the folder a bench file name is relative to."""
+        return _parse(data, base=base)
+
+    def to_toml(self, path: str | Path | None = None) -> str:
+        """The scenario as TOML text, self-contained (the bench inline)."""
+        text = _toml(self.to_dict())
+        if path is not None:
+            Path(path).write_text(text, encoding="utf-8")
+        return text
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
@@ -102,136 +387,102 @@ def _read(path: Path) -> Scenario:
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"{path}: not valid TOML ({exc})") from None
     try:
-        return _parse(data, path.resolve().parent, path.stem)
+        data.setdefault("name", path.stem)
+        return _parse(data, base=path.resolve().parent)
     except ParameterError as exc:
         raise ParameterError(f"{path}: {exc}") from None
 
 
-def _parse(data: dict, base: Path, stem: str) -> Scenario:
-    unknown = sorted(set(data) - _TOP)
+def _bench(ref, base: Path | None) -> Bench:
+    if ref == "default":
+        return default_bench()
+    if isinstance(ref, dict):
+        return Bench.from_dict(ref, base_dir=base)
+    if isinstance(ref, str):
+        return Bench.from_toml((base or Path.cwd()) / ref)
+    raise ParameterError(f"bench = {ref!r}: expected \"default\", a file name or a table")
+
+
+def _parse(data: dict, *, base: Path | None, bench: Bench | None = None) -> Scenario:
+    if not isinstance(data, dict):
+        raise ParameterError("scenario: expected a table")
+    unknown = sorted(set(data) - set(_TOP))
     if unknown:
         raise ParameterError(f"{unknown[0]}: unknown key; allowed: {', '.join(sorted(_TOP))}")
-    bench_ref = data.get("bench", "default")
-    bench = default_bench() if bench_ref == "default" else Bench.from_toml(base / bench_ref)
+    bench = bench or _bench(data.get("bench", "default"), base)
     if "trajectory" not in data:
         raise ParameterError("[trajectory]: missing table")
-    traj = Trajectory.from_dict(data["trajectory"], half_stroke=bench.cylinder.stroke / 2)
-    ctrl = data.get("controller", {})
-    if not isinstance(ctrl, dict):
-        raise ParameterError("[controller]: expected a table")
-    if ctrl.get("law") not in LAWS:
-        raise ParameterError(f"controller.law = {ctrl.get('law')!r}: must be one of {LAWS}")
-    position_law = ctrl.get("position_law", "linearising")
-    if position_law not in POSITION_LAWS:
-        raise ParameterError(f"controller.position_law = {position_law!r}: must be one of "
-                             f"{tuple(POSITION_LAWS)}")
-    allowed = {"law", "position_law"} | set(_law_keys(position_law))
-    if position_law == "linearising":
-        allowed.add("poles")
-    if ctrl["law"] == "switching":
-        allowed |= _SWITCHING_KEYS
-    every = {"poles"} | _SWITCHING_KEYS | {k for name in POSITION_LAWS for k in _law_keys(name)}
-    for key in sorted(ctrl):
-        if key in allowed:
-            continue
-        if key in every:
-            raise ParameterError(f"controller.{key}: not a gain of position_law = "
-                                 f"{position_law!r} with law = {ctrl['law']!r}")
-        raise ParameterError(f"controller.{key}: unknown key; allowed: "
-                             f"{', '.join(sorted(allowed))}")
-    sim = _table(data, "simulation", {"sample_time", "substeps"}, "")
-    ident = _table(data, "identification", {"u_step", "pressures"}, "")
-    met = _table(data, "metrics", {"settling_time", "detect_speed", "detect_still"}, "")
-    ini = _table(data, "initial", {"position", "pressure_p", "pressure_n"}, "")
-    paper = _table(data, "paper", {"max_dynamic_error", "mean_static_error", "slip_events",
-                                   "figure"}, "")
-    sensors = _sensors(data.get("sensors", {"chain": "ideal"}))
-    substeps = sim.get("substeps", DEFAULT_SUBSTEPS)
-    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
-        raise ParameterError(f"simulation.substeps = {substeps!r}: expected an integer >= 1")
+    if "controller" not in data:
+        raise ParameterError("[controller]: missing table")
+    sim = _table(data, "simulation")
+    for key in sim:
+        if key not in ("sample_time", "substeps"):
+            raise ParameterError(f"simulation.{key}: unknown key; allowed: sample_time, substeps")
+    name = str(data.get("name", "scenario"))
     return Scenario(
-        name=str(data.get("name", stem)),
-        title=str(data.get("title", data.get("name", stem))),
+        name=name,
+        title=str(data.get("title", name)),
+        description=str(data.get("description", "")),
         bench=bench,
-        trajectory=traj,
-        controller=dict(ctrl),
-        sample_time=parse_quantity("simulation.sample_time", sim.get("sample_time", 1e-3), "s"),
-        substeps=substeps,
-        identification={
-            "u_step": parse_quantity("identification.u_step", ident.get("u_step", 0.5), "V"),
-            "n_p": int(ident.get("pressures", 25)),
-        },
-        metrics=MetricOptions(
-            settling_time=parse_quantity("metrics.settling_time", met.get("settling_time", 0.5), "s"),
-            detect_speed=parse_quantity("metrics.detect_speed", met.get("detect_speed", 2e-3), "m/s"),
-            detect_still=parse_quantity("metrics.detect_still", met.get("detect_still", 0.05), "s"),
-        ),
-        initial=InitialState(
-            position=(parse_quantity("initial.position", ini["position"], "m")
-                      if "position" in ini else None),
-            pressure_p=(parse_quantity("initial.pressure_p", ini["pressure_p"], "Pa")
-                        if "pressure_p" in ini else None),
-            pressure_n=(parse_quantity("initial.pressure_n", ini["pressure_n"], "Pa")
-                        if "pressure_n" in ini else None),
-        ),
-        paper=dict(paper),
-        sensors=sensors,
+        trajectory=Trajectory.from_dict(data["trajectory"], half_stroke=bench.cylinder.stroke / 2),
+        controller=ControllerSpec.from_dict(data["controller"]),
+        sample_time=parse_quantity("simulation.sample_time",
+                                   sim.get("sample_time", DEFAULT_SAMPLE_TIME), "s"),
+        substeps=sim.get("substeps", DEFAULT_SUBSTEPS),
+        identification=IdentificationGrid.from_dict(_table(data, "identification")),
+        metrics=MetricOptions.from_dict(_table(data, "metrics")),
+        initial=_initial(_table(data, "initial")),
+        paper=PaperValues.from_dict(_table(data, "paper")),
+        sensors=_sensors(data.get("sensors", {"chain": "ideal"})),
     )
 
 
-def _sensors(table) -> SensorChain:
-    if not isinstance(table, dict):
-        raise ParameterError("[sensors]: expected a table")
-    table = dict(table)
-    chain = table.pop("chain", "bench")
-    if chain not in CHAINS:
-        raise ParameterError(f"sensors.chain = {chain!r}: must be one of {CHAINS}")
-    if "ideal" in table:
-        raise ParameterError("sensors.ideal: use chain = \"ideal\" or \"bench\"")
-    if chain == "ideal":
-        if set(table) - {"seed"}:
-            raise ParameterError(f"sensors.{sorted(set(table) - {'seed'})[0]}: not used with "
-                                 "chain = \"ideal\"")
-        return SensorChain.ideal_sensors()
-    return SensorChain.from_dict(table)
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {v!r} as TOML")
 
 
-_SWITCHING_KEYS = {f.name for f in dataclasses.fields(SwitchingParams)}
+def _toml(data: dict) -> str:
+    """A minimal TOML writer for a scenario's data: scalars, tables, arrays of tables."""
+    lines: list[str] = []
 
+    def table(prefix: str, d: dict) -> None:
+        scalars = {k: v for k, v in d.items() if not isinstance(v, dict)
+                   and not (isinstance(v, list) and v and isinstance(v[0], dict))}
+        if prefix:
+            lines.append(f"\n[{prefix}]")
+        for k, v in scalars.items():
+            lines.append(f"{k} = {_toml_value(v)}")
+        for k, v in d.items():
+            if isinstance(v, dict):
+                table(f"{prefix}.{k}" if prefix else k, v)
+            elif isinstance(v, list) and v and isinstance(v[0], dict):
+                for item in v:
+                    lines.append(f"\n[[{prefix}.{k}]]" if prefix else f"\n[[{k}]]")
+                    for kk, vv in item.items():
+                        lines.append(f"{kk} = {_toml_value(vv)}")
 
-def _law_keys(name: str) -> dict[str, str]:
-    """A law's keys in a scenario file -> its gains' field names."""
-    gains = POSITION_LAWS[name].plugin.extra["gains"]
-    names = {f.name for f in dataclasses.fields(gains) if "unit" in f.metadata}
-    keys = {k: v for k, v in gains.aliases.items() if v in names}
-    keys.update({n: n for n in names if n not in keys.values()})
-    return keys
+    table("", data)
+    return "\n".join(lines).lstrip("\n") + "\n"
 
 
 def build_controller(scn: Scenario, model: ControlModel):
     """The scenario's controller, on the identified model."""
-    c = scn.controller
-    name = c.get("position_law", "linearising")
-    cls = POSITION_LAWS[name]
-    keys = _law_keys(name)
-    gains_cls = cls.plugin.extra["gains"]
-    if "poles" in c:
-        if any(k in c for k in ("k_y", "k_v", "k_a")):
-            raise ParameterError("controller: give either poles or k_y, k_v, k_a, not both")
-        gains = PositionGains.from_poles([parse_quantity("controller.poles", p, "1/s")
-                                          for p in c["poles"]])
-    else:
-        gains = gains_cls.from_dict({keys[k]: c[k] for k in keys if k in c})
-    position = cls(scn.bench, model, gains, sample_time=scn.sample_time)
-    if c["law"] == "position":
-        return position
-    params = SwitchingParams.from_dict({k: c[k] for k in _SWITCHING_KEYS if k in c})
-    return SwitchingSupervisor(position, **{f.name: getattr(params, f.name)
-                                            for f in dataclasses.fields(params)})
+    return scn.controller.build(scn.bench, model, scn.sample_time)
 
 
 @dataclass(frozen=True)
 class Experiment:
+    """A run scenario: the scenario, its identified control model, its Result and
+    metrics."""
+
     scenario: Scenario
     model: ControlModel
     result: Result
@@ -240,8 +491,8 @@ class Experiment:
 
 def run_scenario(scn: Scenario, *, compiled: bool = True) -> Experiment:
     """Identify the control model, build the controller, simulate, measure."""
-    model, _ = identify(scn.bench, u_step=scn.identification.get("u_step", 0.5),
-                        n_p=scn.identification.get("n_p", 25))
+    model, _ = identify(scn.bench, u_step=scn.identification.u_step,
+                        n_p=scn.identification.pressures)
     controller = build_controller(scn, model)
     result = simulate(scn.bench, controller, trajectory=scn.trajectory,
                       sample_time=scn.sample_time, substeps=scn.substeps, initial=scn.initial,

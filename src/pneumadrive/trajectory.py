@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ParameterError
-from .units import parse_quantity
+from .units import format_quantity, parse_quantity
 
 # the profile's peak of ds/dtau, at tau = 1/2
 PEAK_RATE = 35.0 / 16.0
@@ -111,6 +111,15 @@ class Trajectory:
         """The largest single move [m]."""
         ys = [self.start_position] + [m.target for m in self.moves]
         return max((abs(b - a) for a, b in zip(ys, ys[1:])), default=0.0)
+
+    def to_dict(self) -> dict:
+        """The trajectory as the data :meth:`from_dict` reads (values with units)."""
+        return {"start": format_quantity(self.start_position, "m"),
+                "end": format_quantity(self.end, "s"),
+                "max_speed": format_quantity(self.max_speed, "m/s"),
+                "moves": [{"start": format_quantity(m.start, "s"),
+                           "duration": format_quantity(m.duration, "s"),
+                           "to": format_quantity(m.target, "m")} for m in self.moves]}
 
     @classmethod
     def from_dict(cls, data: dict, *, half_stroke: float) -> "Trajectory":

@@ -1,4 +1,4 @@
-"""Chamber thermodynamics: closed chambers follow the polytropic law (PHYSICS.md section 2)."""
+"""Chamber thermodynamics: closed chambers follow the polytropic law (docs/MODEL.md section 2)."""
 
 import numpy as np
 

@@ -1,4 +1,4 @@
-"""Invariants of the flow stage (PHYSICS.md section 2), and the measured-map reader."""
+"""Invariants of the flow stage (docs/MODEL.md section 2), and the measured-map reader."""
 
 import numpy as np
 import pytest

@@ -1,5 +1,5 @@
 """Levant's differentiators on a sine sampled at 1 kHz: the theory's orders and bounds
-(PHYSICS.md section 6). After processing the sample at t_k, the state estimates the
+(docs/MODEL.md section 7). After processing the sample at t_k, the state estimates the
 signal at t_(k+1) (the discrete form's Taylor step), so it is compared there."""
 
 import numpy as np

@@ -12,11 +12,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
 from ..errors import ParameterError
-from ..params import Bench
+from ..params import Bench, _q, _Section
 
 DEGREE = 5
 
@@ -76,7 +77,27 @@ class CharacteristicData:
     q: np.ndarray
 
 
-def sample_characteristic(bench: Bench, *, u_step: float = 0.5, n_p: int = 25,
+@dataclass(frozen=True)
+class IdentificationGrid(_Section):
+    """The (u, p) grid the static characteristic is sampled on: commands from -U to +U in
+    steps of u_step [V], ``pressures`` points from P_E to P_S."""
+
+    section: ClassVar[str] = "identification"
+    u_step: float = _q("V", 0.0, 100.0, lo_open=True, doc="command step", default=0.5)
+    pressures: int = 25
+
+    def _check(self) -> None:
+        n = self.pressures
+        if isinstance(n, bool) or not isinstance(n, int) or not DEGREE + 2 <= n <= 10_000:
+            raise ParameterError(f"identification.pressures = {n!r}: expected an integer in "
+                                 f"[{DEGREE + 2}, 10000]")
+
+
+_GRID = IdentificationGrid()
+
+
+def sample_characteristic(bench: Bench, *, u_step: float = _GRID.u_step,
+                          n_p: int = _GRID.pressures,
                           characteristic: Callable | None = None) -> CharacteristicData:
     """Sample the valve's static characteristic on a grid over the physical domain.
 

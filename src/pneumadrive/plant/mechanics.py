@@ -1,4 +1,4 @@
-"""The carriage's forces and end stops, shared by every friction law (MODEL.md 2.5)."""
+"""The carriage's forces and end stops, shared by every friction law (MODEL.md 2.4, 2.7)."""
 
 from __future__ import annotations
 

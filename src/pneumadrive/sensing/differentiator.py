@@ -1,4 +1,4 @@
-"""Levant's robust exact differentiators, in discrete time (PHYSICS.md section 6).
+"""Levant's robust exact differentiators, in discrete time (docs/MODEL.md section 7).
 
 First order on a signal f (here the measured velocity, giving the acceleration), with L
 a bound of |f''|:

@@ -1,0 +1,79 @@
+"""Scenarios: parsed whole at load, round-trips through dicts and TOML, dotted replace."""
+
+import pytest
+
+import pneumadrive as pd
+from pneumadrive.metrics import MetricOptions
+from pneumadrive.scenario import ControllerSpec, Scenario, builtin_scenarios, load_scenario
+
+
+@pytest.mark.parametrize("name", builtin_scenarios())
+def test_every_shipped_scenario_round_trips(name, tmp_path):
+    scn = load_scenario(name)
+    assert Scenario.from_dict(scn.to_dict()) == scn
+    path = tmp_path / f"{name}.toml"
+    scn.to_toml(path)
+    again = load_scenario(path)
+    assert again == scn
+    assert again.bench == scn.bench and again.controller == scn.controller
+
+
+def test_dotted_replace_reaches_every_part_with_units():
+    scn = load_scenario("paper-fig10")
+    new = scn.replace(**{"bench.friction.static_force_pos": "160 N",
+                         "controller.eps1": "0.5 mm", "controller.k_y": 90000,
+                         "sensors.seed": 3, "trajectory.end": "30 s",
+                         "metrics.settling_time": "1 s", "simulation.substeps": 2,
+                         "identification.u_step": "1 V", "initial.position": "2 mm"})
+    assert new.bench.friction.static_force_pos == 160.0
+    assert new.controller.switching.eps1 == 0.5e-3
+    assert new.controller.switching.eps_back == pytest.approx(5e-3)  # its default, 10 eps1
+    assert new.controller.gains.k_y == 90000.0
+    assert new.sensors.seed == 3 and not new.sensors.ideal
+    assert new.trajectory.end == 30.0 and new.metrics.settling_time == 1.0
+    assert new.substeps == 2 and new.identification.u_step == 1.0
+    assert new.initial.position == 2e-3
+    # nothing else moved
+    assert new.replace(**{"bench.friction.static_force_pos": 126.0, "controller.eps1": 3e-4,
+                          "controller.k_y": 96000.0, "sensors.seed": 0, "trajectory.end": 40.0,
+                          "metrics.settling_time": 0.5, "simulation.substeps": 1,
+                          "identification.u_step": 0.5, "initial.position": None}
+                       ) == scn
+    assert scn.replace(**{"sensors.chain": "ideal"}).sensors.ideal
+
+
+@pytest.mark.parametrize("change,match", [
+    ({"controller.eps1": "-1 mm"}, r"controller.eps1 = -0.001 m: outside the allowed range"),
+    ({"controller.c1": 3.0}, r"controller.c1: not a gain of position_law = 'linearising'"),
+    ({"bench.load.mass": "-17 kg"}, r"load.mass = -17 kg: outside the allowed range"),
+    ({"sensors.velocity_cutoff": "0 Hz"}, r"sensors.velocity_cutoff = 0 Hz: outside"),
+    ({"metrics.detect_speed": 0}, r"metrics.detect_speed = 0 m/s: outside"),
+    ({"frobnicate": 1}, r"frobnicate: unknown parameter"),
+    ({"simulation.substeps": 0}, r"simulation.substeps = 0: expected an integer"),
+])
+def test_a_bad_change_is_refused_with_one_line(change, match):
+    with pytest.raises(pd.ParameterError, match=match):
+        load_scenario("paper-fig10").replace(**change)
+
+
+def test_with_controller_validates_at_once():
+    scn = load_scenario("paper-fig10")
+    with pytest.raises(pd.ParameterError, match="controller.eps2"):
+        scn.with_controller(eps2=-1.0)
+    assert scn.with_controller(eps1="0.2 mm").controller.switching.eps1 == 2e-4
+    pid = load_scenario("pid").with_controller(k_pid_i=0.0)
+    assert pid.controller.gains.k_i == 0.0
+    assert pid.controller.to_dict()["k_pid_i"] == "0.0 V/(m s)"
+
+
+def test_defaults_are_the_dataclasses():
+    """A scenario that leaves a table out gets its dataclass's defaults: one place."""
+    scn = load_scenario("paper-fig10")
+    data = scn.to_dict()
+    for key in ("metrics", "identification"):
+        data.pop(key)
+    bare = Scenario.from_dict(data)
+    assert bare.metrics == MetricOptions()
+    assert bare.identification == type(scn.identification)()
+    assert ControllerSpec.from_dict({"law": "switching"}).switching == type(
+        scn.controller.switching)()
