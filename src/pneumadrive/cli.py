@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from .errors import ParameterError, SimulationError
+from .report import comparison_table, paper_values, rows_table, seed_spread, spread_table
 
 
 class _Parser(argparse.ArgumentParser):
@@ -108,38 +109,6 @@ def _cmd_run(args) -> int:
     return 0
 
 
-SPREAD_KEYS = (("max_dynamic_error_m", 1e3, "max dynamic error [mm]"),
-               ("mean_static_error_m", 1e3, "mean static error [mm]"),
-               ("slip_events", 1.0, "slip events, static"),
-               ("slip_events_after_switch", 1.0, "slip events after switch"),
-               ("slip_events_detected", 1.0, "slip events, detected"),
-               ("pressure_drift_pa_per_s", 1e-3, "pressure drift [kPa/s]"),
-               ("min_stiction_margin_n", 1.0, "min stiction margin [N]"))
-
-
-def seed_spread(runs: list[dict]) -> dict:
-    """Mean, standard deviation, min and max of each metric over runs (lists count)."""
-    out = {}
-    for key, _, _ in SPREAD_KEYS:
-        values = [len(r[key]) if isinstance(r[key], list) else r[key] for r in runs]
-        arr = [float(v) for v in values if v is not None]
-        if arr:
-            mean = sum(arr) / len(arr)
-            std = (sum((v - mean) ** 2 for v in arr) / max(len(arr) - 1, 1)) ** 0.5
-            out[key] = {"mean": mean, "std": std, "min": min(arr), "max": max(arr)}
-    return out
-
-
-def spread_table(spread: dict, n: int) -> str:
-    lines = [f"over {n} seeds: {'metric':<26} {'mean':>9} {'std':>9} {'min':>9} {'max':>9}"]
-    for key, scale, label in SPREAD_KEYS:
-        if key in spread:
-            s = spread[key]
-            lines.append(f"{'':14}{label:<26} " + " ".join(
-                f"{scale * s[k]:>9.3f}" for k in ("mean", "std", "min", "max")))
-    return "\n".join(lines)
-
-
 def _with_sensors(scn, choice: str):
     from .sensing.sensors import SensorChain
 
@@ -148,87 +117,6 @@ def _with_sensors(scn, choice: str):
     if choice == "ideal":
         return scn.with_sensors(SensorChain.ideal_sensors())
     return scn.with_sensors(scn.sensors if not scn.sensors.ideal else SensorChain())
-
-
-def _paper_values(scn) -> dict:
-    p = scn.paper
-    out = {}
-    if p.max_dynamic_error is not None:
-        out["max_dynamic_error_m"] = p.max_dynamic_error
-    if p.mean_static_error is not None:
-        out["mean_static_error_m"] = p.mean_static_error
-    if p.slip_events is not None:
-        out["slip_events_t"] = list(p.slip_events)
-    return out
-
-
-def comparison_table(experiments) -> str:
-    """One side-by-side text table: for each scenario our value and the paper's."""
-    rows = [("max dynamic error [mm]", lambda m: f"{1e3 * m['max_dynamic_error_m']:.3f}",
-             lambda p: f"{1e3 * p['max_dynamic_error_m']:.2f}" if "max_dynamic_error_m" in p else "-"),
-            ("mean static error [mm]", lambda m: f"{1e3 * m['mean_static_error_m']:.3f}",
-             lambda p: f"{1e3 * p['mean_static_error_m']:.2f}" if "mean_static_error_m" in p else "-"),
-            ("slip events, static (plant)", lambda m: str(len(m["slip_events"])),
-             lambda p: str(len(p["slip_events_t"])) if "slip_events_t" in p else "-"),
-            ("  after the switch", lambda m: str(len(m["slip_events_after_switch"])),
-             lambda p: "-"),
-            ("slip events, detected", lambda m: str(len(m["slip_events_detected"])), lambda p: "-"),
-            ("last phase slips at [s]", lambda m: _last_phase_slips(m),
-             lambda p: ", ".join(f"{x:g}" for x in p.get("slip_events_t", [])) or "none"),
-            ("pressure drift [kPa/s]", lambda m: f"{m['pressure_drift_pa_per_s'] / 1e3:.2f}",
-             lambda p: "-"),
-            ("min stiction margin [N]", lambda m: f"{m['min_stiction_margin_n']:.1f}", lambda p: "-")]
-    header = ["metric"]
-    for e in experiments:
-        header += [f"{e.scenario.name} ({e.result.info.get('sensors', 'ideal').split(' ')[0]})",
-                   "paper"]
-    table = [header]
-    for label, ours, theirs in rows:
-        line = [label]
-        for e in experiments:
-            line += [ours(e.metrics), theirs(_paper_values(e.scenario))]
-        table.append(line)
-    widths = [max(len(r[i]) for r in table) for i in range(len(header))]
-    lines = ["  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths)))
-             for r in table]
-    lines.insert(1, "-" * len(lines[0]))
-    return "\n".join(lines)
-
-
-def rows_table(experiments) -> str:
-    """One row per experiment: the metrics that compare laws (the paper's value, where it
-    reports one, in brackets)."""
-    header = ["scenario", "sensors", "max dyn. error [mm]", "mean static error [mm]",
-              "slips (static)", "after switch", "detected", "drift [kPa/s]"]
-    table = [header]
-    for e in experiments:
-        m, p = e.metrics, _paper_values(e.scenario)
-        static = f"{1e3 * m['mean_static_error_m']:.3f}"
-        if "mean_static_error_m" in p:
-            static += f" ({1e3 * p['mean_static_error_m']:.2f})"
-        dyn = f"{1e3 * m['max_dynamic_error_m']:.3f}"
-        if "max_dynamic_error_m" in p:
-            dyn += f" ({1e3 * p['max_dynamic_error_m']:.2f})"
-        table.append([e.scenario.name, e.result.info.get("sensors", "ideal").split(" ")[0], dyn,
-                      static, str(len(m["slip_events"])), str(len(m["slip_events_after_switch"])),
-                      str(len(m["slip_events_detected"])), f"{m['pressure_drift_pa_per_s'] / 1e3:.2f}"])
-    widths = [max(len(r[i]) for r in table) for i in range(len(header))]
-    lines = ["  ".join(c.ljust(w) if i < 2 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths)))
-             for r in table]
-    lines.insert(1, "-" * len(lines[0]))
-    return "\n".join(lines)
-
-
-def _last_phase_slips(m) -> str:
-    phases = m["static_phases"]
-    if not phases:
-        return "-"
-    last = phases[-1]
-    times = [s["t"] for s in m["slip_events"] if last["t_start"] <= s["t"] <= last["t_end"]]
-    if not times:
-        return "none"
-    shown = ", ".join(f"{x:.1f}" for x in times[:3])
-    return shown + (f" ... ({len(times)})" if len(times) > 3 else "")
 
 
 def _cmd_compare(args) -> int:
@@ -248,7 +136,7 @@ def _cmd_compare(args) -> int:
             _write_experiment(exp, Path(args.out) / f"{scn.name}{tag}")
     if args.json:
         print(json.dumps([{"scenario": e.scenario.name, "metrics": e.metrics,
-                           "paper": _paper_values(e.scenario)} for e in experiments], indent=2))
+                           "paper": paper_values(e.scenario)} for e in experiments], indent=2))
     elif args.rows:
         print(rows_table(experiments))
     else:
