@@ -88,6 +88,18 @@ class Record:
         return f"Record({self.name!r}, {', '.join(self.names)})"
 
 
+def cell(rec: np.void) -> np.ndarray:
+    """The one-element array that holds a record made by :class:`Record`.
+
+    Kernels called from Python at every sample (the generic path) take their records
+    this way: numba types an array argument in 0.3 us, a record in 1.9 us.
+    """
+    base = rec.base
+    if not (isinstance(base, np.ndarray) and base.shape == (1,) and base.dtype == rec.dtype):
+        raise TypeError("cell: the record was not made by Record.zeros, pack or copy")
+    return base
+
+
 class TupleLayout:
     """A state that travels as a tuple of floats; slot i is ``slots[i]``."""
 

@@ -11,6 +11,7 @@ around the same compiled plant.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -19,6 +20,7 @@ import numpy as np
 from .control.base import Controller, Measurement, Reference
 from .errors import ParameterError, SimulationError
 from .loop.build import loop_module, plant_module
+from .layout import cell
 from .loop.signals import CONTROL_SIGNALS, SIGNALS
 from .params import Bench
 from .plant.drive import pack, plant_plugins
@@ -273,23 +275,28 @@ def _generic_loop(controller, plant, P, T, x, D, S, SM, noise, ref, sample_time,
     n = ref.shape[1] - 1
     monitor = getattr(controller, "monitor", None)
     u_p = u_n = 0.0
+    Pc, Dc, Sc, SMc = cell(P), cell(D), cell(S), cell(SM)
+    # the control signals as rows of floats (CONTROL_SIGNALS is all float64, in order)
+    rows = ctl.view(np.float64).reshape(ctl.shape[0], len(CONTROL_SIGNALS.names))
+    refs = ref.T.tolist()
     for k in range(n + 1):
-        m = Measurement(*plant.plant_measure(P, x, D, S, SM, noise, k))
-        r = Reference(*(float(v) for v in ref[:, k]))
+        m = Measurement(*plant.plant_measure(Pc, x, Dc, Sc, SMc, noise, k))
+        r = Reference(*refs[k])
         if k == 0:
             controller.reset(m, r)
-        u_p, u_n = (float(u) for u in controller.step(k * sample_time, m, r))
-        if not (np.isfinite(u_p) and np.isfinite(u_n)):
+        u_p, u_n = controller.step(k * sample_time, m, r)
+        u_p, u_n = float(u_p), float(u_n)
+        if not (math.isfinite(u_p) and math.isfinite(u_n)):
             raise SimulationError("the controller returned a non-finite command",
                                   time=k * sample_time, state=STATE.as_dict(x))
-        row = ctl[k]
-        row["y_d"], row["v_d"], row["a_d"] = ref[0, k], ref[1, k], ref[2, k]
-        row["ctrl_mode"], row["p_P_d"], row["p_N_d"] = monitor() if monitor else (0.0, 0.0, 0.0)
-        row["y_meas"], row["v_meas"], row["a_meas"], row["p_P_meas"], row["p_N_meas"] = m
+        row = rows[k]
+        row[:3] = ref[:3, k]
+        row[3:6] = monitor() if monitor else (0.0, 0.0, 0.0)
+        row[6:] = m
         if k == n:
             break
-        status = plant.plant_sample(P, T, S, SM, x, D, k, u_p, u_n, sample_time, substeps, out,
-                                    ev_t, ev_kind, ev_count)
+        status = plant.plant_sample(Pc, T, Sc, SMc, x, Dc, k, u_p, u_n, sample_time, substeps,
+                                    out, ev_t, ev_kind, ev_count)
         if status != OK:
             return status, k
     plant.plant_record(P, x, D, n, u_p, u_n, out)

@@ -29,6 +29,8 @@ def control_step(M, G, L, K, H, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d):
 
 
 @kernel
-def controller_sample(M, G, L, K, H, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d):
-    """:func:`control_step` callable from Python (the built-in laws' ``step``)."""
-    return control_step(M, G, L, K, H, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d)
+def controller_sample(Mc, Gc, Lc, Kc, Hc, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d):
+    """:func:`control_step` callable from Python (the built-in laws' ``step``), with the
+    records as one-element arrays (layout.cell), which numba types faster."""
+    return control_step(Mc[0], Gc[0], Lc[0], Kc[0], Hc[0], y, v, a, p_p, p_n, y_d, v_d, a_d,
+                        j_d)

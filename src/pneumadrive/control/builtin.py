@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..codegen import fill, load, plugin_imports
-from ..layout import Record
+from ..layout import Record, cell
 from ..plugins import PlugIn, get
 from .base import (MODE_POSITION, SUPERVISOR_MEMORY, Measurement, Reference, pack_model,
                    supervisor_record)
@@ -82,12 +82,14 @@ class BuiltinController:
     def reset(self, measurement: Measurement | None, reference: Reference | None) -> None:
         self._L = self._memory.zeros()
         self._H = SUPERVISOR_MEMORY.copy(self._H0)
+        self._cells = tuple(cell(r) for r in (self._M, self._G, self._L, self._K, self._H))
 
     def step(self, t: float, m: Measurement, r: Reference) -> tuple[float, float]:
         if self._kernel is None:
             self._kernel = control_module(self._law, self._supervisor).controller_sample
-        return self._kernel(self._M, self._G, self._L, self._K, self._H, m.y, m.v, m.a,
-                            m.p_P, m.p_N, r.y_d, r.v_d, r.a_d, r.j_d)
+        return self._kernel(*self._cells, m.y, m.v, m.a, m.p_P, m.p_N, r.y_d, r.v_d, r.a_d,
+                            r.j_d)
 
     def monitor(self) -> tuple[int, float, float]:
-        return int(self._H["mode"]), float(self._H["p_p_d"]), float(self._H["p_n_d"])
+        mode, p_p_d, p_n_d = self._H.item()
+        return int(mode), p_p_d, p_n_d

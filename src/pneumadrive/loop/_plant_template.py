@@ -257,9 +257,12 @@ def run_open_loop(P, T, S, SM, state, D, commands, sample_time, substeps, out, e
 
 
 @kernel
-def plant_sample(P, T, S, SM, state, D, k, u_p, u_n, sample_time, substeps, out, ev_t,
+def plant_sample(Pc, T, Sc, SMc, state, Dc, k, u_p, u_n, sample_time, substeps, out, ev_t,
                  ev_kind, ev_count):
-    """The generic path's step: one sample of the plant from Python; returns the status."""
+    """The generic path's step: one sample of the plant from Python; returns the status.
+
+    The records come as one-element arrays (layout.cell), which numba types faster."""
+    P, S, SM, D = Pc[0], Sc[0], SMc[0], Dc[0]
     x = _as_tuple(state)
     status, x = sample(P, T, S, SM, x, D, acceleration(x, D, P), k, k * sample_time, u_p, u_n,
                        sample_time, substeps, out, ev_t, ev_kind, ev_count)
@@ -268,8 +271,10 @@ def plant_sample(P, T, S, SM, state, D, k, u_p, u_n, sample_time, substeps, out,
 
 
 @kernel
-def plant_measure(P, state, D, S, SM, noise, k):
-    """The generic path's measurement (the same chain as the compiled loop)."""
+def plant_measure(Pc, state, Dc, Sc, SMc, noise, k):
+    """The generic path's measurement (the same chain as the compiled loop); records as
+    one-element arrays."""
+    P, D, S, SM = Pc[0], Dc[0], Sc[0], SMc[0]
     x = _as_tuple(state)
     return measure_plant(S, SM, noise, k, x, acceleration(x, D, P))
 
