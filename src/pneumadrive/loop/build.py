@@ -51,40 +51,6 @@ def state_helpers() -> list[str]:
     return lines
 
 
-def _source_digest(plugins: list[PlugIn]) -> str:
-    h = hashlib.sha256()
-    for p in plugins:
-        spec = importlib.util.find_spec(p.module)
-        if spec is not None and spec.origin and os.path.exists(spec.origin):
-            h.update(Path(spec.origin).read_bytes())
-    return h.hexdigest()
-
-
-def _folder() -> Path:
-    """Where generated modules go: beside the numba cache, or a temporary folder."""
-    base = Path(numba.config.CACHE_DIR or tempfile.gettempdir()) / "generated"
-    base.mkdir(parents=True, exist_ok=True)
-    return base
-
-
-def _load(kind: str, text: str, plugins: list[PlugIn]):
-    digest = hashlib.sha256((text + _source_digest(plugins)).encode()).hexdigest()[:16]
-    name = f"pneumadrive_{kind}_{digest}"
-    if name in sys.modules:
-        return sys.modules[name]
-    path = _folder() / f"{name}.py"
-    if not path.exists() or path.read_text(encoding="utf-8") != text:
-        # written whole, then renamed: a reader never sees half a module
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
 @cache
 def plant_module(friction: PlugIn, flow: PlugIn):
     """The compiled plant (integrator, events, open loop, generic path) for these plug-ins."""

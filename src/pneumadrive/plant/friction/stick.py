@@ -147,7 +147,7 @@ def _pack(bench) -> dict:
             "stribeck": fr.stribeck_constant}
 
 
-STICK = register(PlugIn(
+TRUE_STICK = register(PlugIn(
     role="friction", name="stick", module=__name__,
     kernels={k: k for k in ("mech_force", "mech_z_rate", "mech_event", "mech_transition",
                             "mech_friction", "mech_mode_at_rest")},
