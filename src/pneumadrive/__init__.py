@@ -13,11 +13,13 @@ The public API, by step of an experiment:
   and :class:`Reference`
 - measurement: :class:`SensorChain`
 - trajectories: :class:`Trajectory`, :class:`Move`
-- experiments: :func:`load_scenario`, :func:`run_scenario`, :func:`compute_metrics`
+- experiments: :func:`load_scenario`, :func:`run_scenario`, :func:`compute_metrics`,
+  :class:`Scenario`; campaigns over parameters and seeds: :func:`sweep`
 - results and figures: :class:`Result`, :class:`Event`, :func:`plot_drive`,
   :func:`plot_experiment`, :func:`plot_identification`
 """
 
+from .campaign import sweep
 from .control.base import Controller, Measurement, Reference
 from .control.laws import (Backstepping, PIDFeedforward, PositionGains, PositionTracking,
                            SlidingMode, SuperTwisting)
@@ -43,6 +45,6 @@ __all__ = [
     "PositionTracking", "PressureRegulation", "Reference", "Result", "Scenario",
     "SimulationError", "SwitchingSupervisor", "Trajectory", "compute_metrics", "default_bench",
     "friction_rig", "identify", "load_scenario", "plot_drive", "plot_experiment",
-    "plot_identification", "rest_pressures", "run_scenario", "simulate",
+    "plot_identification", "rest_pressures", "run_scenario", "simulate", "sweep",
 ]
 __version__ = "0.1.0"

@@ -79,10 +79,42 @@ def _write_experiment(exp, out: Path) -> list[Path]:
     return paths
 
 
-def _cmd_run(args) -> int:
-    from .scenario import load_scenario, run_scenario
+def _settings(items: list[str] | None) -> dict[str, str]:
+    """``NAME=VALUE`` options as a dict (a NAME once)."""
+    out: dict[str, str] = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep or not name or not value.strip():
+            raise ParameterError(f"--set {item!r}: expected NAME=VALUE, e.g. "
+                                 "friction.static_force_pos=\"140 N\"")
+        if name in out:
+            raise ParameterError(f"--set {name}: given twice")
+        out[name] = value.strip()
+    return out
 
-    scn = _with_sensors(load_scenario(args.scenario), args.sensors)
+
+def _load(name: str, settings: dict):
+    from .campaign.design import parse_spec
+    from .scenario import load_scenario
+
+    scn = load_scenario(name)
+    if not settings:
+        return scn
+    values = {}
+    for key, text in settings.items():
+        spec = parse_spec(key, text)
+        if not hasattr(spec, "values") or len(spec.values) != 1:
+            raise ParameterError(f"--set {key}={text}: one value here (a sweep takes lists, "
+                                 "ranges and distributions)")
+        values[key] = spec.values[0]
+    return scn.replace(**values)
+
+
+def _cmd_run(args) -> int:
+    from .scenario import run_scenario
+
+    scn = _with_sensors(_load(args.scenario, _settings(args.set)), args.sensors)
     if args.seeds < 1:
         raise ParameterError(f"--seeds = {args.seeds}: must be >= 1")
     print(f"running {scn.name} ({scn.trajectory.end:g} s simulated)...", file=sys.stderr)
@@ -120,9 +152,10 @@ def _with_sensors(scn, choice: str):
 
 
 def _cmd_compare(args) -> int:
-    from .scenario import load_scenario, run_scenario
+    from .scenario import run_scenario
 
-    loaded = [load_scenario(s) for s in args.scenarios]  # all refused before any runs
+    settings = _settings(args.set)
+    loaded = [_load(s, settings) for s in args.scenarios]  # all refused before any runs
     choices = ("ideal", "bench") if args.sensors == "both" else (args.sensors,)
     scenarios = [_with_sensors(s, c) for s in loaded for c in choices]
     experiments = []
@@ -182,6 +215,19 @@ def _cmd_bench(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    from .campaign import sweep
+
+    params = _settings(args.set)
+    table = sweep(args.scenario, params, seeds=args.seeds, design=args.design,
+                  samples=args.samples, design_seed=args.design_seed, workers=args.workers,
+                  scheduler=args.scheduler, out=args.out, resume=args.resume, quiet=False)
+    ok = int((table["status"] == "ok").sum())
+    print(f"{len(table)} runs ({ok} ok, {len(table) - ok} failed); wrote {args.out}/runs.csv, "
+          "runs.parquet, summary.csv, campaign.json")
+    return 0 if ok == len(table) else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="pneumadrive", description="Electropneumatic servo drive with true "
                      "stick-slip: simulation, control and the paper's experiments.")
@@ -201,6 +247,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="measurement chain: the scenario's (default), ideal, or the bench's")
     run.add_argument("--seeds", type=int, default=1,
                      help="run N noise seeds and report the metrics' spread (seeds.json)")
+    run.add_argument("--set", action="append", metavar="NAME=VALUE",
+                     help="change a dotted parameter, e.g. friction.static_force_pos=\"140 N\"")
     run.set_defaults(func=_cmd_run)
     cmp_ = sub.add_parser("compare", help="run scenarios and print one table with the paper's values")
     cmp_.add_argument("scenarios", nargs="+", help="scenario files or built-in names")
@@ -211,7 +259,25 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--sensors", choices=("scenario", "ideal", "bench", "both"),
                       default="scenario", help="measurement chain; 'both' puts ideal and "
                       "bench results side by side")
+    cmp_.add_argument("--set", action="append", metavar="NAME=VALUE",
+                      help="change a dotted parameter in every scenario")
     cmp_.set_defaults(func=_cmd_compare)
+    sw = sub.add_parser("sweep", help="a campaign over parameters and noise seeds: runs.csv, "
+                        "runs.parquet, summary.csv")
+    sw.add_argument("scenario", help="a scenario file, or a built-in name")
+    sw.add_argument("--set", action="append", metavar="NAME=SPEC",
+                    help="a dotted parameter and its values: a value, a list a,b,c, a range "
+                    "start:stop:count, or uniform(a,b), normal(m,s), lognormal(m,s) "
+                    "(bounds: normal(m,s,lo,hi)) for --design random or lhs")
+    sw.add_argument("--seeds", type=int, help="N noise seeds for each point")
+    sw.add_argument("--design", choices=("grid", "random", "lhs"), default="grid")
+    sw.add_argument("--samples", type=int, help="points of a random or lhs design")
+    sw.add_argument("--design-seed", type=int, default=0, help="seed of the design's draws")
+    sw.add_argument("--workers", type=int, help="local processes (default: every core)")
+    sw.add_argument("--scheduler", help="a Dask scheduler's address, or local:N")
+    sw.add_argument("--out", default="out/sweep", help="the campaign's folder (default out/sweep)")
+    sw.add_argument("--resume", action="store_true", help="finish the campaign in --out")
+    sw.set_defaults(func=_cmd_sweep)
     ident = sub.add_parser("identify", help="identify the control model (Fig. 5)")
     ident.add_argument("--bench", help="bench parameter file (TOML); default: the built-in bench")
     ident.add_argument("--map", help="measured flow map CSV (u_V,p_Pa,qm_kg_s)")

@@ -69,14 +69,10 @@ def detect_slips(t: np.ndarray, v: np.ndarray, i0: int, i1: int, speed: float,
         avg[window - 1:] = (c[window:] - c[:-window]) / window
         avg[:window - 1] = c[1:window] / np.arange(1, window)
         seg = np.abs(avg)
-    fast = seg > speed
-    out = []
-    run = 0
-    for j, f in enumerate(fast):
-        if f and run >= still_samples:
-            out.append(float(t[i0 + j]))
-        run = 0 if f else run + 1
-    return out
+    fast = np.flatnonzero(seg > speed)
+    # the samples below the speed just before each fast one
+    still = np.diff(fast, prepend=-1) - 1
+    return [float(x) for x in t[i0 + fast[still >= still_samples]]]
 
 
 def compute_metrics(result: Result, options: MetricOptions | None = None) -> dict:

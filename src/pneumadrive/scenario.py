@@ -63,6 +63,7 @@ def _law_keys(name: str) -> dict[str, str]:
 
 
 _SWITCHING_KEYS = tuple(f.name for f in fields(SwitchingParams))
+_BENCH_SECTIONS = tuple(f.name for f in fields(Bench) if f.name != "base_dir")
 
 
 @dataclass(frozen=True)
@@ -295,7 +296,7 @@ class Scenario:
 
     def replace(self, **changes) -> "Scenario":
         """A copy with dotted parameters changed, values with or without units (None
-        restores a table key's default)::
+        restores a table key's default; a bench section may drop its ``bench.``)::
 
             scn.replace(**{"bench.friction.static_force_pos": "160 N",
                            "controller.eps1": "0.5 mm", "sensors.seed": 3,
@@ -307,6 +308,8 @@ class Scenario:
             head, _, rest = dotted.partition(".")
             if head == "bench" and rest:
                 bench_changes[rest] = value
+            elif head in _BENCH_SECTIONS and rest:  # "friction.x" is "bench.friction.x"
+                bench_changes[dotted] = value
             elif head in ("name", "title", "description") and not rest:
                 data[head] = value
             elif head in ("controller", "trajectory", "simulation", "identification",
@@ -317,7 +320,7 @@ class Scenario:
                     data.setdefault(head, {})[rest] = value
             else:
                 raise ParameterError(f"{dotted}: unknown parameter; give a dotted name under "
-                                     f"{', '.join(_TOP)}")
+                                     f"{', '.join(_TOP + _BENCH_SECTIONS)}")
         if "controller" in data and set(changes) & {f"controller.{k}" for k in data["controller"]}:
             spec = self.controller.with_changes(**{k.partition(".")[2]: v for k, v in
                                                    changes.items() if k.startswith("controller.")})

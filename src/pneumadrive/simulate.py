@@ -21,7 +21,7 @@ from .control.base import Controller, Measurement, Reference
 from .errors import ParameterError, SimulationError
 from .loop.build import loop_module, plant_module
 from .layout import cell
-from .loop.signals import CONTROL_SIGNALS, SIGNALS
+from .loop.signals import CONTROL_SIGNALS, SIGNALS, columns
 from .params import Bench
 from .plant.drive import pack, plant_plugins
 from .plant.equilibrium import rest_pressures
@@ -306,11 +306,11 @@ def _generic_loop(controller, plant, P, T, x, D, S, SM, noise, ref, sample_time,
 def _result(out, ctl, ev_t, ev_kind, sample_time, info, *, internal_state: bool) -> Result:
     """The Result: one contiguous array per declared signal, with its unit."""
     t = np.arange(out.shape[0]) * sample_time
-    names = [n for n in SIGNALS.names if internal_state or n != "z"]
-    signals = {name: np.ascontiguousarray(out[name]) for name in names}
-    units = {name: SIGNALS.units[name] for name in names}
+    plant = columns(out, SIGNALS)
+    signals = {name: col for name, col in plant.items() if internal_state or name != "z"}
+    units = {name: SIGNALS.units[name] for name in signals}
     if ctl is not None:
-        signals.update({name: np.ascontiguousarray(ctl[name]) for name in CONTROL_SIGNALS.names})
+        signals.update(columns(ctl, CONTROL_SIGNALS))
         units.update(CONTROL_SIGNALS.units)
     events = [Event(float(tt), EVENT_NAMES[int(kk)]) for tt, kk in zip(ev_t, ev_kind)]
     return Result(t=t, signals=signals, units=units, events=events, sample_time=sample_time,
