@@ -340,7 +340,8 @@ def sweep(scenario, params: dict | None = None, *, seeds: int | Iterable[int] | 
             store.close()
     table = _table([rows[t.run] for t in campaign.tasks])
     if folder is not None:
-        _write_outputs(folder, table, list(campaign.params))
+        _write_outputs(folder, table, list(campaign.params),
+                       name=str(campaign.scenario.get("name", "")))
     return table
 
 
@@ -380,7 +381,7 @@ def _table(rows: list[dict]):
     return table[first + rest].reset_index(drop=True)
 
 
-def _write_outputs(folder: Path, table, params: list[str]) -> None:
+def _write_outputs(folder: Path, table, params: list[str], *, name: str = "") -> None:
     write_atomic(folder / "runs.csv", lambda p: table.to_csv(p, index=False))
     try:
         import pyarrow  # noqa: F401
@@ -391,6 +392,19 @@ def _write_outputs(folder: Path, table, params: list[str]) -> None:
               file=sys.stderr)
     summary = summarise(table, params)
     write_atomic(folder / "summary.csv", lambda p: summary.to_csv(p, index=False))
+    from .figures import plot_against, plot_histograms
+
+    figures = folder / "figures"
+    figures.mkdir(exist_ok=True)
+    if (table["status"] == "ok").any():
+        numeric = [p for p in params if pd_numeric(table[p])]
+        for p in numeric:
+            fig = plot_against(table, p, title=f"{name}: {len(table)} runs against {p}")
+            write_atomic(figures / f"{p}.png", lambda path, fig=fig: fig.savefig(path, dpi=90,
+                                                                                  format="png"))
+        fig = plot_histograms(table, title=f"{name}: {len(table)} runs")
+        write_atomic(figures / "histograms.png", lambda path: fig.savefig(path, dpi=90,
+                                                                          format="png"))
 
 
 def summarise(table, params: list[str]):
@@ -418,3 +432,9 @@ def summarise(table, params: list[str]):
             row["rate_slips_after_switch"] = float((group["slip_events_after_switch"] > 0).mean())
         out.append(row)
     return pd.DataFrame(out)
+
+
+def pd_numeric(column) -> bool:
+    import pandas as pd
+
+    return pd.api.types.is_numeric_dtype(column)
