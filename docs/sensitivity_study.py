@@ -54,6 +54,8 @@ def one_at_a_time(name: str, seeds: int) -> dict:
         ok = table[table["status"] == "ok"]
         out[param] = {key: ok.groupby(param)[key].median().to_numpy() * scale
                       for key, scale, _ in METRICS}
+        out[param]["after_rate"] = (ok["slip_events_after_switch"] > 0).groupby(
+            ok[param]).mean().to_numpy()
         out[param]["failed"] = int((table["status"] != "ok").sum())
     return out
 
@@ -105,7 +107,9 @@ def _figure(results: dict, path: Path) -> None:
     fig = Figure(figsize=(12, 6.5), layout="constrained")
     axes = fig.subplots(1, 4, sharey=True)
     y = np.arange(len(params))
-    for ax, (key, _, label) in zip(axes, (METRICS[0], METRICS[1], METRICS[2], METRICS[3])):
+    panels = (METRICS[0], ("after_rate", 1.0, "runs with a slip after the switch"),
+              METRICS[2], METRICS[3])
+    for ax, (key, _, label) in zip(axes, panels):
         for offset, (name, color) in ((-0.18, ("paper-fig9", "C3")), (0.18, ("paper-fig10", "C0"))):
             for i, p in enumerate(params):
                 med = results[name][p][key]
