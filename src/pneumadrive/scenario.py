@@ -303,17 +303,19 @@ class Scenario:
                            "trajectory.end": "30 s", "metrics.settling_time": "1 s"})
         """
         data = self.to_dict()
-        bench_changes = {}
+        bench_changes, controller_changes = {}, {}
         for dotted, value in changes.items():
             head, _, rest = dotted.partition(".")
             if head == "bench" and rest:
                 bench_changes[rest] = value
             elif head in _BENCH_SECTIONS and rest:  # "friction.x" is "bench.friction.x"
                 bench_changes[dotted] = value
+            elif head == "controller" and rest and "." not in rest:
+                controller_changes[rest] = value
             elif head in ("name", "title", "description") and not rest:
                 data[head] = value
-            elif head in ("controller", "trajectory", "simulation", "identification",
-                          "metrics", "initial", "paper", "sensors") and rest and "." not in rest:
+            elif head in ("trajectory", "simulation", "identification", "metrics", "initial",
+                          "paper", "sensors") and rest and "." not in rest:
                 if value is None:  # back to the default
                     data.get(head, {}).pop(rest, None)
                 else:
@@ -321,11 +323,9 @@ class Scenario:
             else:
                 raise ParameterError(f"{dotted}: unknown parameter; give a dotted name under "
                                      f"{', '.join(_TOP + _BENCH_SECTIONS)}")
-        if "controller" in data and set(changes) & {f"controller.{k}" for k in data["controller"]}:
-            spec = self.controller.with_changes(**{k.partition(".")[2]: v for k, v in
-                                                   changes.items() if k.startswith("controller.")})
-            data["controller"] = spec.to_dict()
-        if "sensors" in data and "sensors.chain" in changes and changes["sensors.chain"] == "ideal":
+        if controller_changes:  # validated as a whole (eps_back's default, the law's keys)
+            data["controller"] = self.controller.with_changes(**controller_changes).to_dict()
+        if changes.get("sensors.chain") == "ideal":
             data["sensors"] = {"chain": "ideal"}
         bench = self.bench.replace(**bench_changes) if bench_changes else self.bench
         data.pop("bench")
