@@ -31,7 +31,6 @@ from .params import Bench, default_bench
 from .plant.equilibrium import rest_pressures
 from .plant.flow import FlowMap
 from .plant.rig import friction_rig
-from .plots import plot_drive, plot_experiment, plot_identification
 from .result import Event, Result
 from .scenario import Scenario, load_scenario, run_scenario
 from .sensing.sensors import SensorChain
@@ -48,3 +47,16 @@ __all__ = [
     "plot_identification", "rest_pressures", "run_scenario", "simulate", "sweep",
 ]
 __version__ = "0.1.0"
+
+# the figures need matplotlib (0.45 s of import): loaded when first asked for
+_LAZY = {"plot_drive": "plots", "plot_experiment": "plots", "plot_identification": "plots"}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        from importlib import import_module
+
+        value = getattr(import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'pneumadrive' has no attribute {name!r}")
