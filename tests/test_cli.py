@@ -7,6 +7,7 @@ import sys
 
 import pytest
 
+import pneumadrive as pd
 from pneumadrive.cli import main
 
 
@@ -153,3 +154,31 @@ def test_run_over_seeds_reports_the_spread(tmp_path, capsys):
     assert "over 3 seeds" in capsys.readouterr().out
     assert main(["run", "paper-fig10", "--sensors", "ideal", "--seeds", "2", "--out", str(tmp_path)]) == 2
     assert "no noise to seed" in capsys.readouterr().err
+
+
+def test_warmup_prepares_a_scenario(capsys):
+    assert main(["warmup", "paper-fig10"]) == 0
+    assert "warm: 1 combinations of plug-ins" in capsys.readouterr().out
+
+
+def test_an_unwritable_cache_folder_falls_back_with_a_warning(tmp_path):
+    import os
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env["XDG_CACHE_HOME"] = "/proc/no-such-folder"
+    out = subprocess.run([sys.executable, "-c", "import pneumadrive, numba; "
+                          "print(numba.config.CACHE_DIR)"], env=env, capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 0
+    assert "cannot be written: the compiled kernels are cached in" in out.stderr
+    assert not out.stdout.startswith("/proc")
+
+
+def test_the_cache_knows_a_compiled_loop():
+    from pneumadrive.codegen import is_cached
+    from pneumadrive.loop.build import loop_module
+    from pneumadrive.plugins import get
+    pd.run_scenario(pd.load_scenario("paper-fig10"))
+    loop = loop_module(get("friction", "stick"), get("flow", "iso6358"),
+                       get("law", "linearising"), get("supervisor", "paper"))
+    assert is_cached(loop, "run_closed_loop")
+    assert not is_cached(loop, "no_such_kernel")

@@ -162,3 +162,14 @@ def test_metrics_need_a_closed_loop_result(bench):
     r = pd.simulate(bench, np.zeros((10, 2)))
     with pytest.raises(pd.ParameterError, match="closed-loop Result"):
         compute_metrics(r)
+
+
+def test_a_static_phase_shorter_than_the_detection_window_is_measured():
+    """The last static phase may be a few samples long (it crashed with a broadcast
+    error): detection averages over what there is."""
+    t = np.arange(5) * 1e-3
+    assert detect_slips(t, np.array([0.0, 0.0, 0.0, 0.0, 0.1]), 0, 5, 2e-3, 2, window=10) == [4e-3]
+    assert detect_slips(t, np.zeros(5), 0, 1, 2e-3, 2, window=10) == []
+    scn = load_scenario("paper-fig10").replace(**{"trajectory.end": "26.005 s"})
+    m = run_scenario(scn).metrics
+    assert m["static_phases"][-1]["t_end"] == 26.005

@@ -19,14 +19,33 @@ import numba
 from numba import njit
 
 
+def _writable(folder: Path) -> bool:
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        probe = folder / f".probe-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+        return True
+    except OSError:
+        return False
+
+
 def _cache_dir() -> str:
     digest = hashlib.sha256()
     root = Path(__file__).parent
     for path in sorted(root.rglob("*.py")):
         digest.update(path.relative_to(root).as_posix().encode())
         digest.update(path.read_bytes())
-    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    return str(base / "pneumadrive" / f"numba-{digest.hexdigest()[:16]}")
+    name = f"numba-{digest.hexdigest()[:16]}"
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "pneumadrive"
+    if _writable(base / name):
+        return str(base / name)
+    import tempfile
+
+    fallback = Path(tempfile.gettempdir()) / f"pneumadrive-{os.getuid() if hasattr(os, 'getuid') else 'user'}"
+    warnings.warn(f"{base} cannot be written: the compiled kernels are cached in {fallback} "
+                  "instead (set XDG_CACHE_HOME or NUMBA_CACHE_DIR to choose)", stacklevel=2)
+    return str(fallback / name)
 
 
 def _prune(current: str, max_age_days: float = 30.0) -> None:

@@ -228,6 +228,41 @@ def _cmd_sweep(args) -> int:
     return 0 if ok == len(table) else 1
 
 
+def _cmd_warmup(args) -> int:
+    """Compile (or load) the kernels of every shipped scenario's combination of plug-ins,
+    with both sensor sets, and the open loop: for images and cluster workers."""
+    import time
+
+    import numpy as np
+
+    from .scenario import builtin_scenarios, load_scenario, run_scenario
+    from .sensing.sensors import SensorChain
+    from .simulate import simulate
+
+    names = builtin_scenarios() if not args.scenarios else args.scenarios
+    t0 = time.perf_counter()
+    seen = set()
+    for name in names:
+        scn = load_scenario(name)
+        key = (scn.bench.friction.model, scn.controller.position_law, scn.controller.law)
+        if key in seen:
+            continue
+        seen.add(key)
+        # the trajectory up to its last move and a second of the static phase after it
+        last = scn.trajectory.moves[-1] if scn.trajectory.moves else None
+        short = scn.replace(**{"trajectory.end": min(scn.trajectory.end,
+                                                     last.start + last.duration + 1.0)}) \
+            if last else scn
+        for chain in (SensorChain.ideal_sensors(), SensorChain()):
+            run_scenario(short.with_sensors(chain))
+            run_scenario(short.with_sensors(chain), compiled=False) if args.generic else None
+        print(f"ready: {name}", file=sys.stderr)
+    simulate(load_scenario(names[0]).bench, np.zeros((10, 2)))
+    print(f"warm: {len(seen)} combinations of plug-ins and the open loop, "
+          f"{time.perf_counter() - t0:.1f} s")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="pneumadrive", description="Electropneumatic servo drive with true "
                      "stick-slip: simulation, control and the paper's experiments.")
@@ -283,6 +318,12 @@ def build_parser() -> argparse.ArgumentParser:
     ident.add_argument("--map", help="measured flow map CSV (u_V,p_Pa,qm_kg_s)")
     ident.add_argument("--out", default="out/identify", help="output folder (default out/identify)")
     ident.set_defaults(func=_cmd_identify)
+    w = sub.add_parser("warmup", help="compile the kernels of the shipped scenarios ahead of "
+                       "time (for images and clusters)")
+    w.add_argument("scenarios", nargs="*", help="only these scenarios (default: all shipped)")
+    w.add_argument("--generic", action="store_true",
+                   help="also the generic path's per-sample kernels")
+    w.set_defaults(func=_cmd_warmup)
     b = sub.add_parser("bench", help="print (or write) a bench parameter file, validated")
     b.add_argument("--bench", help="bench file to validate and normalise; default: built-in")
     b.add_argument("--out", help="write to this file instead of printing")
@@ -292,6 +333,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
+    import logging
+
+    log = logging.getLogger("pneumadrive")
+    if not log.handlers:  # the library's notes (a first compilation) go to stderr
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("pneumadrive: %(message)s"))
+        log.addHandler(handler)
+        log.setLevel(logging.INFO)
     try:
         args = build_parser().parse_args(argv)
         return args.func(args)

@@ -59,6 +59,13 @@ def _folder() -> Path:
     return base
 
 
+def is_cached(module, function: str) -> bool:
+    """Whether numba's disk cache holds ``function`` of a generated module (if not, its
+    first call compiles it: seconds)."""
+    base = Path(numba.config.CACHE_DIR or "")
+    return base.is_dir() and any(base.glob(f"**/{module.__name__}.{function}-*.nbi"))
+
+
 def load(kind: str, text: str, plugins: list[PlugIn]):
     """Write (once) and import the module of ``text``, generated for ``plugins``."""
     digest = hashlib.sha256((text + _source_digest(plugins)).encode()).hexdigest()[:16]

@@ -67,7 +67,8 @@ def detect_slips(t: np.ndarray, v: np.ndarray, i0: int, i1: int, speed: float,
         c = np.cumsum(np.concatenate([[0.0], v[i0:i1]]))
         avg = np.empty(seg.size)
         avg[window - 1:] = (c[window:] - c[:-window]) / window
-        avg[:window - 1] = c[1:window] / np.arange(1, window)
+        head = min(window - 1, seg.size)  # a phase shorter than the window: partial means
+        avg[:head] = c[1:head + 1] / np.arange(1, head + 1)
         seg = np.abs(avg)
     fast = np.flatnonzero(seg > speed)
     # the samples below the speed just before each fast one

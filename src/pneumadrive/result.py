@@ -55,12 +55,15 @@ class Result:
         """Write ``t`` and every signal, one column each, headed ``name [unit]``."""
         path = Path(path)
         names = self.names
+        header = ",".join(["t [s]"] + [f"{n} [{self.units[n]}]" for n in names])
         with path.open("w", newline="", encoding="utf-8") as handle:
-            w = csv.writer(handle)
-            w.writerow(["t [s]"] + [f"{n} [{self.units[n]}]" for n in names])
-            columns = np.column_stack([self.t] + [self.signals[n] for n in names])
-            for row in columns:
-                w.writerow([f"{v:.10g}" for v in row])
+            handle.write(header + "\r\n")
+            # in blocks of rows, so that a long run never holds its whole table twice
+            block = 20_000
+            for i in range(0, self.t.size, block):
+                rows = np.column_stack([self.t[i:i + block]]
+                                       + [self.signals[n][i:i + block] for n in names])
+                np.savetxt(handle, rows, fmt="%.10g", delimiter=",", newline="\r\n")
         return path
 
     def events_to_csv(self, path: str | Path) -> Path:

@@ -11,6 +11,7 @@ around the same compiled plant.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -20,6 +21,7 @@ import numpy as np
 from .control.base import Controller, Measurement, Reference
 from .errors import ParameterError, SimulationError
 from .loop.build import loop_module, plant_module
+from .codegen import is_cached
 from .layout import cell
 from .loop.signals import CONTROL_SIGNALS, SIGNALS, columns
 from .params import Bench
@@ -32,6 +34,8 @@ from .plant.state import (DISCRETE, EVENT_BUFFER_FULL, EVENT_NAMES, EVENT_NOT_LO
 from .result import Event, Result
 from .sensing.sensors import SENSOR_MEMORY, SensorChain, noise_table, pack_sensors
 from .trajectory import Trajectory
+
+_log = logging.getLogger("pneumadrive")
 
 DEFAULT_SAMPLE_TIME = 1e-3
 # Integration steps per sample. One already meets the accuracy bound of the open-loop
@@ -251,6 +255,10 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
         if spec is not None:
             info["plug-ins"].update(law=spec.law.name, supervisor=spec.supervisor.name)
             loop = loop_module(friction, flow, spec.law, spec.supervisor)
+            if not is_cached(loop, "run_closed_loop"):
+                _log.info("compiling the closed loop for friction=%s, flow=%s, law=%s, "
+                          "supervisor=%s (first run only, about 6 s)", friction.name,
+                          flow.name, spec.law.name, spec.supervisor.name)
             status, k = loop.run_closed_loop(P, T, x, D, spec.model, spec.gains, spec.memory,
                                              spec.constants, spec.state, S, SM, noise, ref,
                                              float(sample_time), substeps, out, ctl, ev_t,
