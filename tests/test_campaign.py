@@ -157,3 +157,16 @@ def test_cli_set_on_run_equals_the_campaigns_row(tmp_path, capsys):
     assert "friction.bogus: unknown parameter" in capsys.readouterr().err
     assert main(["sweep", "paper-fig10", "--set", f"{STRIBECK}=1,2", "--out",
                  str(tmp_path / "s")]) == 2  # a folder with another campaign is refused
+
+
+def test_kept_series_are_the_runs_results(tmp_path):
+    table = sweep("paper-fig10", {STRIBECK: "120"}, seeds=2, workers=2, out=tmp_path / "k",
+                  keep_series=True)
+    assert list(table["status"]) == ["ok", "ok"]
+    scn = pn.load_scenario("paper-fig10").replace(**{STRIBECK: 120, "sensors.seed": 1})
+    result = pn.run_scenario(scn).result
+    with np.load(tmp_path / "k" / "series" / "run-000001.npz") as kept:
+        np.testing.assert_array_equal(kept["y"], result["y"])
+        np.testing.assert_array_equal(kept["t"], result.t)
+    with pytest.raises(pn.ParameterError, match="--keep-series: needs --out"):
+        sweep("paper-fig10", {STRIBECK: "120"}, keep_series=True)

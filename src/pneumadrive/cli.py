@@ -221,7 +221,8 @@ def _cmd_sweep(args) -> int:
     params = _settings(args.set)
     table = sweep(args.scenario, params, seeds=args.seeds, design=args.design,
                   samples=args.samples, design_seed=args.design_seed, workers=args.workers,
-                  scheduler=args.scheduler, out=args.out, resume=args.resume, quiet=False)
+                  scheduler=args.scheduler, out=args.out, resume=args.resume,
+                  keep_series=args.keep_series, quiet=False)
     ok = int((table["status"] == "ok").sum())
     print(f"{len(table)} runs ({ok} ok, {len(table) - ok} failed); wrote {args.out}/runs.csv, "
           "runs.parquet, summary.csv, campaign.json")
@@ -312,6 +313,8 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--scheduler", help="a Dask scheduler's address, or local:N")
     sw.add_argument("--out", default="out/sweep", help="the campaign's folder (default out/sweep)")
     sw.add_argument("--resume", action="store_true", help="finish the campaign in --out")
+    sw.add_argument("--keep-series", action="store_true",
+                    help="also keep each run's time series (OUT/series/run-<id>.npz)")
     sw.set_defaults(func=_cmd_sweep)
     ident = sub.add_parser("identify", help="identify the control model (Fig. 5)")
     ident.add_argument("--bench", help="bench parameter file (TOML); default: the built-in bench")

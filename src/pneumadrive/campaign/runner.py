@@ -68,9 +68,10 @@ def _rest(bench):
     return rest_pressures(bench)[:2]
 
 
-def _run(scn):
+def _run(scn, series: Path | None = None):
     """:func:`pneumadrive.scenario.run_scenario`, with the model and the rest pressures
-    of the bench cached (the same numbers, to the bit)."""
+    of the bench cached (the same numbers, to the bit); the time series saved to
+    ``series`` (a .npz file) if given."""
     import dataclasses
 
     from ..metrics import compute_metrics
@@ -87,6 +88,14 @@ def _run(scn):
     result = simulate(scn.bench, controller, trajectory=scn.trajectory,
                       sample_time=scn.sample_time, substeps=scn.substeps, initial=initial,
                       sensors=scn.sensors)
+    if series is not None:
+        import numpy as np
+
+        def save(path: Path) -> None:
+            with path.open("wb") as handle:  # a handle: numpy would add .npz to the name
+                np.savez_compressed(handle, t=result.t, **result.signals)
+
+        write_atomic(series, save)
     return compute_metrics(result, scn.metrics)
 
 
@@ -102,8 +111,9 @@ def flat_metrics(metrics: dict) -> dict:
     return out
 
 
-def run_chunk(data_json: str, tasks: list[Task]) -> list[dict]:
-    """Run tasks on the scenario (as JSON): their rows."""
+def run_chunk(data_json: str, tasks: list[Task], series_dir: str | None = None) -> list[dict]:
+    """Run tasks on the scenario (as JSON): their rows (and, with ``series_dir``, each
+    run's time series as ``run-<id>.npz`` there)."""
     scn = _scenario(data_json)
     rows = []
     point = None  # the last design point's scenario: its seeds follow one another
@@ -117,7 +127,8 @@ def run_chunk(data_json: str, tasks: list[Task]) -> list[dict]:
             run = point[1]
             if task.seed is not None:
                 run = run.with_sensors(run.sensors.with_seed(task.seed))
-            metrics = _run(run)
+            series = (Path(series_dir) / f"run-{task.run:06d}.npz") if series_dir else None
+            metrics = _run(run, series)
             row["status"] = "ok"
             row.update(flat_metrics(metrics))
         except (ParameterError, SimulationError) as exc:
@@ -172,19 +183,19 @@ class _Progress:
 
 
 def _execute(data_json: str, chunks: list[list[Task]], *, workers: int,
-             scheduler: str | None) -> Iterable[list[dict]]:
+             scheduler: str | None, series_dir: str | None = None) -> Iterable[list[dict]]:
     """Rows of each chunk as it finishes."""
     if scheduler is not None:
-        yield from _on_dask(data_json, chunks, scheduler)
+        yield from _on_dask(data_json, chunks, scheduler, series_dir)
         return
     if workers == 1 or len(chunks) <= 1:
         for chunk in chunks:
-            yield run_chunk(data_json, chunk)
+            yield run_chunk(data_json, chunk, series_dir)
         return
     # the first run in this process loads the compiled kernels once; forked workers
     # then start with them
     first, rest = chunks[0][:1], [chunks[0][1:]] + chunks[1:]
-    yield run_chunk(data_json, first)
+    yield run_chunk(data_json, first, series_dir)
     chunks = [c for c in rest if c]
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -193,14 +204,15 @@ def _execute(data_json: str, chunks: list[list[Task]], *, workers: int,
     context = multiprocessing.get_context("fork" if sys.platform != "win32" else "spawn")
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
     try:
-        futures = [pool.submit(run_chunk, data_json, chunk) for chunk in chunks]
+        futures = [pool.submit(run_chunk, data_json, chunk, series_dir) for chunk in chunks]
         for future in as_completed(futures):
             yield future.result()
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _on_dask(data_json: str, chunks: list[list[Task]], scheduler: str):
+def _on_dask(data_json: str, chunks: list[list[Task]], scheduler: str,
+             series_dir: str | None = None):
     try:
         from distributed import Client, LocalCluster, as_completed
     except ImportError:
@@ -220,7 +232,8 @@ def _on_dask(data_json: str, chunks: list[list[Task]], scheduler: str):
     else:
         client = Client(scheduler)
     try:
-        futures = [client.submit(run_chunk, data_json, chunk, pure=False) for chunk in chunks]
+        futures = [client.submit(run_chunk, data_json, chunk, series_dir, pure=False)
+                   for chunk in chunks]
         for future in as_completed(futures):
             yield future.result()
     finally:
@@ -286,7 +299,8 @@ def plan(scenario, params: dict | None = None, *, seeds: int | Iterable[int] | N
 def sweep(scenario, params: dict | None = None, *, seeds: int | Iterable[int] | None = None,
           design: str = "grid", samples: int | None = None, design_seed: int = 0,
           workers: int | None = None, scheduler: str | None = None,
-          out: str | Path | None = None, resume: bool = False, quiet: bool = True):
+          out: str | Path | None = None, resume: bool = False, keep_series: bool = False,
+          quiet: bool = True):
     """Run a campaign; return its table (a pandas DataFrame, a row a run, by ``run``).
 
     Parameters
@@ -307,7 +321,8 @@ def sweep(scenario, params: dict | None = None, *, seeds: int | Iterable[int] | 
     out : path, optional
         The campaign's folder: its store, ``campaign.json``, ``runs.csv``,
         ``runs.parquet`` and ``summary.csv``; with ``resume``, only the runs missing
-        from its store are run.
+        from its store are run. ``keep_series`` also saves each run's time series as
+        ``series/run-<id>.npz`` (not kept by default: a campaign's memory stays flat).
     """
     import os
 
@@ -318,6 +333,12 @@ def sweep(scenario, params: dict | None = None, *, seeds: int | Iterable[int] | 
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ParameterError(f"--workers = {workers!r}: must be an integer >= 1")
     folder = Path(out) if out is not None else None
+    if keep_series and folder is None:
+        raise ParameterError("--keep-series: needs --out (the series go to OUT/series/)")
+    series_dir = None
+    if keep_series:
+        series_dir = str((folder / "series").resolve())
+        Path(series_dir).mkdir(parents=True, exist_ok=True)
     done: dict[int, dict] = {}
     store = None
     if folder is not None:
@@ -329,7 +350,7 @@ def sweep(scenario, params: dict | None = None, *, seeds: int | Iterable[int] | 
     progress = _Progress(len(campaign.tasks), len(done), quiet)
     try:
         for chunk_rows in _execute(data_json, _chunks(todo, workers), workers=workers,
-                                   scheduler=scheduler):
+                                   scheduler=scheduler, series_dir=series_dir):
             if store is not None:
                 store.append(chunk_rows)
             rows.update({r["run"]: r for r in chunk_rows})
