@@ -38,3 +38,13 @@ def by_linearisation(M, y, p_p, p_n, jerk):
     lglf2y = M.krt / M.mass * (M.area_p * gain(M, p_p, sign) / vol_p
                                + M.area_n * gain(M, p_n, -sign) / vol_n)
     return jerk / lglf2y
+
+
+@kernel
+def order2_surface(M, lam, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d):
+    """(s, the jerk that keeps ds/dt = 0) for the sliding surface of order 2,
+    s = e_a + 2 lam e_v + lam^2 e_y, of the sliding-mode and super-twisting laws."""
+    e_y, e_v, e_a = y - y_d, v - v_d, a - a_d
+    free = -lf3y(M, y, v, a, p_p, p_n) + j_d
+    s = e_a + 2.0 * lam * e_v + lam * lam * e_y
+    return s, free - 2.0 * lam * e_a - lam * lam * e_v

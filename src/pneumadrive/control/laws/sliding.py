@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 from ..._compile import kernel
 from ...params import _q
-from ..lie import by_linearisation, lf3y
+from ..lie import by_linearisation, order2_surface
 from .base import LawGains, PositionLaw, law_plugin
 
 
@@ -27,11 +27,7 @@ class SlidingGains(LawGains):
 @kernel
 def sliding_command(M, G, L, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d):
     """u [V] (before saturation) of the sliding-mode law."""
-    e_y, e_v, e_a = y - y_d, v - v_d, a - a_d
-    free = -lf3y(M, y, v, a, p_p, p_n) + j_d
-    lam = G.lam
-    s = e_a + 2.0 * lam * e_v + lam * lam * e_y
-    nominal = free - 2.0 * lam * e_a - lam * lam * e_v
+    s, nominal = order2_surface(M, G.lam, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d)
     sat = min(max(s / G.phi, -1.0), 1.0)
     return by_linearisation(M, y, p_p, p_n, nominal - G.k * sat - G.eta * s)
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from ..._compile import kernel
 from ...layout import Slot
 from ...params import _q
-from ..lie import by_linearisation, lf3y
+from ..lie import by_linearisation, order2_surface
 from .base import LawGains, PositionLaw, law_plugin
 
 
@@ -28,11 +28,7 @@ class SuperTwistingGains(LawGains):
 @kernel
 def supertwisting_command(M, G, L, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d):
     """u [V] (before saturation) of the super-twisting law; L.nu is its integrator."""
-    e_y, e_v, e_a = y - y_d, v - v_d, a - a_d
-    free = -lf3y(M, y, v, a, p_p, p_n) + j_d
-    lam = G.lam
-    s = e_a + 2.0 * lam * e_v + lam * lam * e_y
-    nominal = free - 2.0 * lam * e_a - lam * lam * e_v
+    s, nominal = order2_surface(M, G.lam, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d)
     sign = 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
     w = -G.alpha * math.sqrt(abs(s)) * sign + L.nu
     L.nu -= G.ts * G.beta * sign

@@ -28,7 +28,7 @@ from typing import ClassVar
 from ..._compile import kernel
 from ...layout import Slot
 from ...params import _q, _Section
-from ...plugins import PlugIn, register
+from ...plugins import ROLES, PlugIn, register
 from ..mechanics import applied_force, end_stop_margin, impact, with_motion
 from ..state import EV_BREAKAWAY_NEG, EV_BREAKAWAY_POS, EV_STICK, V, Y, Z
 
@@ -171,8 +171,7 @@ def _pack(bench) -> dict:
 
 LUGRE = register(PlugIn(
     role="friction", name="lugre", module=__name__,
-    kernels={k: k for k in ("mech_force", "mech_z_rate", "mech_event", "mech_transition",
-                            "mech_friction", "mech_mode_at_rest")},
+    kernels={k: k for k in ROLES["friction"]},
     slots=(Slot("fs_pos", "N", "F_s+"), Slot("fs_neg", "N", "F_s- magnitude"),
            Slot("fc_pos", "N", "F_c+"), Slot("fc_neg", "N", "F_c- magnitude"),
            Slot("stribeck", "s/m", "c in exp(-c |v|), 1 / v_s"),

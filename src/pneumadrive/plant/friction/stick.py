@@ -17,7 +17,7 @@ import numpy as np
 
 from ..._compile import kernel
 from ...layout import Slot
-from ...plugins import PlugIn, register
+from ...plugins import ROLES, PlugIn, register
 from ..mechanics import applied_force, end_stop_margin, impact, with_motion
 from ..state import EV_BREAKAWAY_NEG, EV_BREAKAWAY_POS, EV_REVERSAL, EV_STICK, V, Y
 
@@ -149,8 +149,7 @@ def _pack(bench) -> dict:
 
 TRUE_STICK = register(PlugIn(
     role="friction", name="stick", module=__name__,
-    kernels={k: k for k in ("mech_force", "mech_z_rate", "mech_event", "mech_transition",
-                            "mech_friction", "mech_mode_at_rest")},
+    kernels={k: k for k in ROLES["friction"]},
     slots=(Slot("fs_pos", "N", "F_s+, breakaway towards y > 0"),
            Slot("fs_neg", "N", "F_s- magnitude, breakaway towards y < 0"),
            Slot("fc_pos", "N", "F_c+, sliding with v > 0"),
