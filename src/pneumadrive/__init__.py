@@ -46,7 +46,7 @@ __all__ = [
     "friction_rig", "identify", "load_scenario", "plot_drive", "plot_experiment",
     "plot_identification", "rest_pressures", "run_scenario", "simulate", "sweep",
 ]
-__version__ = "0.1.0"
+from ._version import __version__  # noqa: E402
 
 # the figures need matplotlib (0.45 s of import): loaded when first asked for
 _LAZY = {"plot_drive": "plots", "plot_experiment": "plots", "plot_identification": "plots"}

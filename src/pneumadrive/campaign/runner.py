@@ -255,7 +255,7 @@ class Campaign:
     tasks: tuple[Task, ...]
 
     def describe(self) -> dict:
-        from .. import __version__
+        from .._version import __version__
 
         return {"pneumadrive": __version__, "scenario": self.scenario,
                 "params": {k: v if not isinstance(v, tuple) else list(v)

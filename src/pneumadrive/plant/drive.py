@@ -15,7 +15,9 @@ import numpy as np
 from ..layout import Record, Slot
 from ..params import Bench
 from ..plugins import PlugIn
-from .flow import flow_plugin, flow_table
+from ..errors import ParameterError
+from .flow import ISO6358, TABLE, flow_table
+from .lapped import LAPPED
 
 CORE = (
     Slot("mass", "kg", "moving mass M"),
@@ -43,6 +45,19 @@ CORE = (
     Slot("root_ref_p", "1", "sqrt(T_0 / T_P0): flow temperature factor at T_P0"),
     Slot("root_ref_n", "1", "sqrt(T_0 / T_N0)"),
 )
+
+
+def flow_plugin(bench) -> PlugIn:
+    """The flow stage of a bench: its measured map if it names one, else the analytic map,
+    with the spool's lap if valve.overlap is not 0 (plant/lapped.py)."""
+    if bench.flow.map_file is not None:
+        if bench.valve.overlap != 0.0:
+            raise ParameterError(f"valve.overlap = {bench.valve.overlap:g} V: a measured flow "
+                                 "map already holds the spool's lap; give 0 with flow.map_file")
+        return TABLE
+    if bench.valve.overlap != 0.0:
+        return LAPPED
+    return ISO6358
 
 
 def plant_plugins(bench: Bench) -> tuple[PlugIn, PlugIn]:

@@ -250,21 +250,6 @@ TABLE = register(PlugIn(
     pack=lambda bench: {}, doc="a measured map q_m(u, p), bilinear"))
 
 
-def flow_plugin(bench) -> PlugIn:
-    """The flow stage of a bench: its measured map if it names one, else the analytic map,
-    with the spool's lap if valve.overlap is not 0 (plant/lapped.py)."""
-    if bench.flow.map_file is not None:
-        if bench.valve.overlap != 0.0:
-            raise ParameterError(f"valve.overlap = {bench.valve.overlap:g} V: a measured flow "
-                                 "map already holds the spool's lap; give 0 with flow.map_file")
-        return TABLE
-    if bench.valve.overlap != 0.0:
-        from .lapped import LAPPED
-
-        return LAPPED
-    return ISO6358
-
-
 def flow_table(bench) -> np.ndarray:
     """The packed measured map of a bench (an empty array for the analytic map)."""
     path = bench.map_path()
