@@ -32,14 +32,15 @@ from .plant.equilibrium import rest_pressures
 from .plant.flow import FlowMap
 from .plant.rig import friction_rig
 from .result import Event, Result
-from .scenario import Scenario, load_scenario, run_scenario
+from .scenario import Experiment, Scenario, load_scenario, run_scenario
 from .sensing.sensors import SensorChain
 from .simulate import InitialState, simulate
 from .trajectory import Move, Trajectory
 
 __all__ = [
     "Backstepping", "PIDFeedforward", "SensorChain", "SlidingMode", "SuperTwisting",
-    "Bench", "ControlModel", "Controller", "Event", "FlowMap", "IdentificationError",
+    "Bench", "ControlModel", "Controller", "Event", "Experiment", "FlowMap",
+    "IdentificationError",
     "InitialState", "Measurement", "MetricOptions", "Move", "ParameterError", "PositionGains",
     "PositionTracking", "PressureRegulation", "Reference", "Result", "Scenario",
     "SimulationError", "SwitchingSupervisor", "Trajectory", "compute_metrics", "default_bench",

@@ -149,3 +149,22 @@ def plot_identification(model, data) -> Figure:
         ax.legend(fontsize="small")
     fig.suptitle("Control model identified from the static characteristic (degree 5)")
     return fig
+
+
+def plot_result(result: Result, *, title: str = "") -> Figure:
+    """Position, velocity, pressures, commands and friction mode of any Result."""
+    t = result.t
+    panels = [("y", 1e3, "y [mm]"), ("v", 1e3, "v [mm/s]"), (("p_P", "p_N"), 1e-5, "p [bar]"),
+              (("u_P", "u_N"), 1.0, "u [V]"), ("mode", 1.0, "friction mode")]
+    fig = Figure(figsize=(10, 8), layout="constrained")
+    axes = fig.subplots(len(panels), 1, sharex=True)
+    for ax, (names, scale, label) in zip(axes, panels):
+        for name in (names,) if isinstance(names, str) else names:
+            ax.plot(t, scale * result[name], lw=0.8, label=name)
+        ax.set_ylabel(label)
+        if not isinstance(names, str):
+            ax.legend(loc="upper right", fontsize="small", ncol=2)
+    axes[-1].set_xlabel("t [s]")
+    if title:
+        fig.suptitle(title)
+    return fig

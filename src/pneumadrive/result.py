@@ -22,7 +22,17 @@ class Event:
     kind: str
 
 
-@dataclass(frozen=True)
+def _need(module: str, what: str):
+    from importlib import import_module
+
+    try:
+        return import_module(module)
+    except ImportError:
+        raise ImportError(f"Result.{what}: needs {module} (pip install "
+                          "'pneumadrive[interop]')") from None
+
+
+@dataclass(frozen=True, repr=False)
 class Result:
     """Time series sampled at the controller's instants ``t`` [s], with their units.
 
@@ -37,11 +47,83 @@ class Result:
     sample_time: float = 1e-3
     info: dict = field(default_factory=dict)
 
-    def __getitem__(self, name: str) -> np.ndarray:
+    def __getitem__(self, name):
+        """A signal by name, or (a slice of times [s]) the Result between two times."""
+        if isinstance(name, slice):
+            if name.step is not None:
+                raise KeyError("a time slice takes no step: result[t0:t1]")
+            return self.between(name.start, name.stop)
         try:
             return self.signals[name]
         except KeyError:
             raise KeyError(f"no signal {name!r}; signals: {', '.join(self.signals)}") from None
+
+    def __repr__(self) -> str:
+        names = list(self.signals)
+        shown = ", ".join(names[:8]) + (f", ... ({len(names)})" if len(names) > 8 else "")
+        duration = float(self.t[-1] - self.t[0]) if self.t.size else 0.0
+        return (f"Result({duration:g} s at Ts = {1e3 * self.sample_time:g} ms, "
+                f"{self.t.size} samples; signals: {shown}; {len(self.events)} events)")
+
+    def between(self, t0: float | None = None, t1: float | None = None) -> "Result":
+        """The samples with t0 <= t <= t1 [s] (either end open if None), and the events
+        in that span."""
+        lo = -np.inf if t0 is None else float(t0)
+        hi = np.inf if t1 is None else float(t1)
+        if not lo <= hi:
+            raise ValueError(f"between: t0 = {t0} s is after t1 = {t1} s")
+        keep = (self.t >= lo) & (self.t <= hi)
+        return Result(t=self.t[keep], signals={k: v[keep] for k, v in self.signals.items()},
+                      units=dict(self.units), events=[e for e in self.events if lo <= e.t <= hi],
+                      sample_time=self.sample_time, info=dict(self.info))
+
+    # --- into the tools users already have (each imported when first called) ---
+
+    def to_pandas(self):
+        """A pandas DataFrame indexed by ``t [s]``, a column ``name [unit]`` a signal
+        (the ``interop`` or ``campaign`` extra)."""
+        pd = _need("pandas", "to_pandas")
+        frame = pd.DataFrame({f"{n} [{self.units[n]}]": v for n, v in self.signals.items()},
+                             index=pd.Index(self.t, name="t [s]"))
+        frame.attrs["events"] = [(e.t, e.kind) for e in self.events]
+        return frame
+
+    def events_to_pandas(self):
+        """The events as a DataFrame with columns ``t [s]`` and ``kind``."""
+        pd = _need("pandas", "events_to_pandas")
+        return pd.DataFrame({"t [s]": [e.t for e in self.events],
+                             "kind": [e.kind for e in self.events]})
+
+    def to_xarray(self):
+        """An xarray Dataset over the coordinate t [s], each signal with its ``units``
+        attribute; the events as the attributes ``event_times`` and ``event_kinds``."""
+        xr = _need("xarray", "to_xarray")
+        data = {n: ("t", v, {"units": self.units[n]}) for n, v in self.signals.items()}
+        return xr.Dataset(data, coords={"t": ("t", self.t, {"units": "s"})},
+                          attrs={"sample_time": self.sample_time,
+                                 "event_times": [e.t for e in self.events],
+                                 "event_kinds": [e.kind for e in self.events]})
+
+    def to_control(self):
+        """A python-control ``TimeResponseData``: the valve commands as its inputs, every
+        other signal as an output, with their names (the ``interop`` extra)."""
+        ct = _need("control", "to_control")
+        inputs = [n for n in ("u_P", "u_N") if n in self.signals]
+        outputs = [n for n in self.signals if n not in inputs]
+        return ct.TimeResponseData(
+            self.t, np.array([self.signals[n] for n in outputs]),
+            inputs=np.array([self.signals[n] for n in inputs]) if inputs else None,
+            output_labels=outputs, input_labels=inputs or None, sysname="pneumadrive",
+            title="pneumadrive " + ("closed loop" if "y_d" in self.signals else "open loop"))
+
+    def plot(self, **kwargs):
+        """A figure of the run (returned, never shown): the experiment's panels for a
+        closed loop, the drive's signals for an open loop."""
+        from .plots import plot_experiment, plot_result
+
+        if "y_d" in self.signals:
+            return plot_experiment(self, **kwargs)
+        return plot_result(self, **kwargs)
 
     @property
     def names(self) -> list[str]:
