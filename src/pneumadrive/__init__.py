@@ -35,10 +35,11 @@ from .result import Event, Result
 from .scenario import Experiment, Scenario, load_scenario, run_scenario
 from .sensing.sensors import SensorChain
 from .simulate import InitialState, simulate
+from .steppable import Drive
 from .trajectory import Move, Trajectory
 
 __all__ = [
-    "Backstepping", "PIDFeedforward", "SensorChain", "SlidingMode", "SuperTwisting",
+    "Backstepping", "Drive", "PIDFeedforward", "SensorChain", "SlidingMode", "SuperTwisting",
     "Bench", "ControlModel", "Controller", "Event", "Experiment", "FlowMap",
     "IdentificationError",
     "InitialState", "Measurement", "MetricOptions", "Move", "ParameterError", "PositionGains",

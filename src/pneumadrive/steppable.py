@@ -1,0 +1,214 @@
+"""A drive you step yourself: one sample at a time, from your own loop.
+
+:class:`Drive` is the same compiled plant and measurement chain as :func:`simulate`
+(the generic path's kernels), held by an object: ``reset()`` gives the first
+measurement, ``step(u_P, u_N)`` holds the commands over one sample and returns the next
+measurement, ``get_state()`` / ``set_state()`` branch or rewind, ``result()`` is the
+Result of the samples so far. A loop stepped with a controller gives the Result of
+``simulate(bench, controller, ...)`` to the bit when the drive knows the run's length
+(``samples``: the chain's noise is then drawn as simulate draws it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .control.base import Measurement
+from .errors import ParameterError, SimulationError
+from .layout import cell
+from .loop.signals import SIGNALS
+from .params import Bench
+from .plant.state import DISCRETE, EVENT_NAMES, OK, STATE, V, Y
+from .result import Event, Result
+from .sensing.sensors import (SENSOR_MEMORY, SensorChain, noise_table, pack_sensors,
+                              start_velocity_stage)
+from .simulate import (_STATUS, DEFAULT_SAMPLE_TIME, DEFAULT_SUBSTEPS, InitialState,
+                       initial_vector)
+
+MEASURED = ("y_meas", "v_meas", "a_meas", "p_P_meas", "p_N_meas")
+
+
+@dataclass(frozen=True)
+class DriveState:
+    """A snapshot of a Drive (see :meth:`Drive.get_state`)."""
+
+    k: int
+    x: np.ndarray
+    discrete: np.void
+    sensor_memory: np.void
+    events: int
+    measurement: Measurement
+
+
+class Drive:
+    """The drive, stepped one sample at a time.
+
+    Parameters
+    ----------
+    bench : Bench
+    sample_time : float
+        Ts [s] of the zero-order hold.
+    substeps : int
+        Runge-Kutta steps per sample.
+    sensors : SensorChain, optional
+        The measurement chain; default ideal sensors.
+    initial : InitialState, optional
+        Default: at rest at y = 0, at the rest pressures.
+    samples : int, optional
+        The run's length, if known: the chain's noise is then drawn as ``simulate``
+        draws it, so that the same seed gives the same numbers; otherwise it is drawn in
+        blocks as the drive goes (the same statistics, other numbers).
+    """
+
+    def __init__(self, bench: Bench, *, sample_time: float = DEFAULT_SAMPLE_TIME,
+                 substeps: int = DEFAULT_SUBSTEPS, sensors: SensorChain | None = None,
+                 initial: InitialState | None = None, samples: int | None = None,
+                 max_events: int = 100_000):
+        if not isinstance(bench, Bench):
+            raise ParameterError(f"bench: expected a Bench, got {type(bench).__name__}")
+        if not (isinstance(sample_time, (int, float)) and 0.0 < sample_time <= 0.1):
+            raise ParameterError(f"sample_time = {sample_time!r} s: allowed range (0, 0.1] s")
+        if isinstance(substeps, bool) or not isinstance(substeps, int) or not 1 <= substeps <= 10_000:
+            raise ParameterError(f"substeps = {substeps!r}: expected an integer in [1, 10000]")
+        if samples is not None and (isinstance(samples, bool) or not isinstance(samples, int)
+                                    or samples < 1):
+            raise ParameterError(f"samples = {samples!r}: expected an integer >= 1")
+        chain = sensors or SensorChain.ideal_sensors()
+        if not isinstance(chain, SensorChain):
+            raise ParameterError(f"sensors: expected a SensorChain, got {type(chain).__name__}")
+        self.bench, self.sample_time, self.substeps = bench, float(sample_time), substeps
+        self.sensors, self.samples = chain, samples
+        self._initial = initial or InitialState()
+        self._S = pack_sensors(chain, bench.cylinder.stroke, self.sample_time, substeps)
+        self._ev_t = np.empty(max_events)
+        self._ev_kind = np.empty(max_events, dtype=np.int64)
+        self.reset()
+
+    # --- the loop ---
+    def reset(self, initial: InitialState | None = None) -> Measurement:
+        """Back to the initial state (or ``initial``); returns the first measurement."""
+        if initial is not None:
+            self._initial = initial
+        x, D, P, T, plant = initial_vector(self.bench, self._initial)
+        self._x, self._D, self._P, self._T, self._plant = x, D, P, T, plant
+        self._SM = SENSOR_MEMORY.zeros()
+        start_velocity_stage(self._S, self._SM, x[Y], x[V])
+        self._cells = (cell(P), cell(D), cell(self._S), cell(self._SM))
+        n = (self.samples or 4096) + 1
+        self._out = SIGNALS.array(n)
+        self._meas = np.empty((n, len(MEASURED)))
+        self._ev_count = np.zeros(1, dtype=np.int64)
+        self._rng = np.random.Generator(np.random.PCG64(self.sensors.seed))
+        self._noise = (noise_table(self.sensors, n) if self.samples is not None
+                       else self._draw(n))
+        self._u = (0.0, 0.0)
+        self.k = 0
+        return self._measure()
+
+    def step(self, u_p: float, u_n: float) -> Measurement:
+        """Hold (u_P, u_N) [V] over one sample; the measurement at the next sample."""
+        u_p, u_n = float(u_p), float(u_n)
+        if not (np.isfinite(u_p) and np.isfinite(u_n)):
+            raise ParameterError(f"step: commands must be finite, got ({u_p}, {u_n})")
+        if self.samples is not None and self.k >= self.samples:
+            raise ParameterError(f"step: the drive was made for samples = {self.samples}")
+        self._grow(self.k + 2)
+        Pc, Dc, Sc, SMc = self._cells
+        status = self._plant.plant_sample(Pc, self._T, Sc, SMc, self._x, Dc, self.k, u_p, u_n,
+                                          self.sample_time, self.substeps, self._out,
+                                          self._ev_t, self._ev_kind, self._ev_count)
+        if status != OK:
+            raise SimulationError(_STATUS[status], time=(self.k + 1) * self.sample_time,
+                                  state=STATE.as_dict(self._x))
+        self._u = (u_p, u_n)
+        self.k += 1
+        return self._measure()
+
+    def _measure(self) -> Measurement:
+        Pc, Dc, Sc, SMc = self._cells
+        m = Measurement(*self._plant.plant_measure(Pc, self._x, Dc, Sc, SMc, self._noise,
+                                                   self.k))
+        self._meas[self.k] = m
+        self.measurement = m
+        return m
+
+    def _draw(self, n: int) -> np.ndarray:
+        if self.sensors.ideal:
+            return np.zeros((4, n))
+        return self._rng.standard_normal((4, n))
+
+    def _grow(self, n: int) -> None:
+        if n <= self._out.shape[0]:
+            return
+        size = max(n, 2 * self._out.shape[0])
+        out = SIGNALS.array(size)
+        out[:self._out.shape[0]] = self._out
+        meas = np.empty((size, len(MEASURED)))
+        meas[:self._meas.shape[0]] = self._meas
+        extra = self._draw(size - self._noise.shape[1])
+        self._out, self._meas = out, meas
+        self._noise = np.ascontiguousarray(np.concatenate([self._noise, extra], axis=1))
+
+    # --- what it is now ---
+    @property
+    def t(self) -> float:
+        """The current time [s]."""
+        return self.k * self.sample_time
+
+    @property
+    def state(self) -> dict[str, float]:
+        """The plant's true state now, by name (plant/state.py), with its friction mode."""
+        out = STATE.as_dict(self._x)
+        out.update(mode=int(self._D["mode"]), stop=int(self._D["stop"]))
+        return out
+
+    @property
+    def events(self) -> list[Event]:
+        n = int(self._ev_count[0])
+        return [Event(float(t), EVENT_NAMES[int(k)])
+                for t, k in zip(self._ev_t[:n], self._ev_kind[:n])]
+
+    def get_state(self) -> DriveState:
+        """A snapshot to come back to with :meth:`set_state` (to branch or rewind)."""
+        return DriveState(self.k, self._x.copy(), DISCRETE.copy(self._D),
+                          SENSOR_MEMORY.copy(self._SM), int(self._ev_count[0]),
+                          self.measurement)
+
+    def set_state(self, snapshot: DriveState) -> None:
+        """Back to a snapshot of this drive: later samples and events are forgotten."""
+        if not isinstance(snapshot, DriveState):
+            raise ParameterError("set_state: expected a snapshot from get_state()")
+        self.k = snapshot.k
+        self._x[:] = snapshot.x
+        for name in DISCRETE.names:  # in place: the kernels hold these records
+            self._D[name] = snapshot.discrete[name]
+        for name in SENSOR_MEMORY.names:
+            self._SM[name] = snapshot.sensor_memory[name]
+        self._ev_count[0] = snapshot.events
+        self.measurement = snapshot.measurement
+        self._meas[self.k] = snapshot.measurement
+
+    def result(self) -> Result:
+        """The Result of the samples so far (the true signals and the measured ones); the
+        last sample records the last command applied (simulate's, the command computed
+        there)."""
+        from .loop.signals import columns
+
+        n = self.k
+        out = self._out[:n + 1].copy()
+        self._plant.plant_record(self._P, self._x, self._D, n, self._u[0], self._u[1], out)
+        signals = {k: v for k, v in columns(out, SIGNALS).items() if k != "z"}
+        units = {k: SIGNALS.units[k] for k in signals}
+        for i, name in enumerate(MEASURED):
+            signals[name] = self._meas[:n + 1, i].copy()
+        units.update({"y_meas": "m", "v_meas": "m/s", "a_meas": "m/s^2", "p_P_meas": "Pa",
+                      "p_N_meas": "Pa"})
+        info = {"substeps": self.substeps, "sample_time": self.sample_time, "path": "steppable",
+                "sensors": "ideal" if self.sensors.ideal else f"bench (seed {self.sensors.seed})"}
+        return Result(t=np.arange(n + 1) * self.sample_time, signals=signals, units=units,
+                      events=self.events, sample_time=self.sample_time, info=info)
+
+
+__all__ = ["Drive", "DriveState"]

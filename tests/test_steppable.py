@@ -1,0 +1,77 @@
+"""The steppable Drive: a loop stepped from Python is simulate's, to the bit; snapshots
+branch and rewind."""
+
+import numpy as np
+import pytest
+
+import pneumadrive as pn
+from pneumadrive.control.base import Reference
+from pneumadrive.scenario import build_controller
+
+N = 4000  # 4 s: the first move and the stop
+
+
+@pytest.fixture(scope="module")
+def setup():
+    scn = pn.load_scenario("paper-fig10")
+    model, _ = pn.identify(scn.bench)
+    return scn, model
+
+
+def _stepped(scn, model, drive):
+    ctrl = build_controller(scn, model)
+    ref = scn.trajectory.evaluate(np.arange(N + 1) * 1e-3)
+    m = drive.reset()
+    for k in range(N):
+        r = Reference(*ref[:, k])
+        if k == 0:
+            ctrl.reset(m, r)
+        m = drive.step(*ctrl.step(k * 1e-3, m, r))
+    return drive.result()
+
+
+def test_a_stepped_loop_is_simulate_to_the_bit(setup):
+    scn, model = setup
+    drive = pn.Drive(scn.bench, sample_time=1e-3, substeps=scn.substeps, sensors=scn.sensors,
+                     samples=N)
+    mine = _stepped(scn, model, drive)
+    ref = pn.simulate(scn.bench, build_controller(scn, model), trajectory=scn.trajectory,
+                      duration=N * 1e-3, substeps=scn.substeps, sensors=scn.sensors)
+    for name in ("y", "v", "p_P", "p_N", "F_f", "mode", "y_meas", "a_meas"):
+        np.testing.assert_array_equal(mine[name], ref[name], err_msg=name)
+    # the commands, but at the last sample (simulate records the one computed there)
+    np.testing.assert_array_equal(mine["u_P"][:-1], ref["u_P"][:-1])
+    assert [(e.t, e.kind) for e in mine.events] == [(e.t, e.kind) for e in ref.events]
+
+
+def test_a_snapshot_rewinds_and_branches(setup):
+    scn, _ = setup
+    drive = pn.Drive(scn.bench, sensors=pn.SensorChain.ideal_sensors())
+    drive.reset()
+    for _ in range(200):
+        drive.step(1.0, -1.0)
+    snap = drive.get_state()
+    first = [drive.step(2.0, -2.0) for _ in range(300)]
+    events_first = len(drive.events)
+    drive.set_state(snap)
+    assert drive.k == 200 and len(drive.events) == snap.events
+    again = [drive.step(2.0, -2.0) for _ in range(300)]
+    assert again == first and len(drive.events) == events_first
+    drive.set_state(snap)
+    other = drive.step(-3.0, 3.0)
+    assert other != first[0]
+    assert drive.state["y"] == pytest.approx(drive.result()["y"][-1])
+
+
+def test_an_unknown_length_grows_and_bad_commands_are_refused(setup):
+    scn, _ = setup
+    drive = pn.Drive(scn.bench, sensors=pn.SensorChain(seed=4))
+    drive.reset()
+    for _ in range(5000):  # past the first buffer of 4096 samples
+        drive.step(0.5, -0.5)
+    r = drive.result()
+    assert r.t.size == 5001 and np.all(np.isfinite(r["y_meas"]))
+    with pytest.raises(pn.ParameterError, match="commands must be finite"):
+        drive.step(float("nan"), 0.0)
+    with pytest.raises(pn.ParameterError, match="samples = 0"):
+        pn.Drive(scn.bench, samples=0)
