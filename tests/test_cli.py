@@ -182,3 +182,13 @@ def test_the_cache_knows_a_compiled_loop():
                        get("law", "linearising"), get("supervisor", "paper"))
     assert is_cached(loop, "run_closed_loop")
     assert not is_cached(loop, "no_such_kernel")
+
+
+def test_metrics_json_holds_what_runs_it_again(tmp_path):
+    import json
+    assert main(["run", "paper-fig10", "--set", "sensors.seed=5", "--out", str(tmp_path)]) == 0
+    saved = json.loads((tmp_path / "metrics.json").read_text())
+    assert saved["run"]["seed"] == 5 and saved["run"]["sample_time_s"] == 1e-3
+    again = pd.run_scenario(pd.Scenario.from_dict(saved["run"]["scenario"])).metrics
+    assert again["max_dynamic_error_m"] == saved["max_dynamic_error_m"]
+    assert again["mean_static_error_m"] == saved["mean_static_error_m"]

@@ -75,3 +75,27 @@ def test_an_unknown_length_grows_and_bad_commands_are_refused(setup):
         drive.step(float("nan"), 0.0)
     with pytest.raises(pn.ParameterError, match="samples = 0"):
         pn.Drive(scn.bench, samples=0)
+
+
+def test_the_drive_closes_a_python_control_interconnection(setup):
+    """The README's example: the drive as a python-control nlsys, under a discrete
+    P controller built in python-control; the same as stepping the Drive by hand."""
+    ct = pytest.importorskip("control")
+    scn, _ = setup
+    K = 100.0  # V/m
+    plant = pn.Drive(scn.bench, sample_time=1e-3, substeps=1).as_nlsys()
+    ctrl = ct.nlsys(None, lambda t, x, u, p: [K * (u[0] - u[1]), -K * (u[0] - u[1])],
+                    inputs=["r", "y"], outputs=["u_P", "u_N"], dt=1e-3, name="ctrl")
+    loop = ct.interconnect(
+        [plant, ctrl], connections=[["drive.u_P", "ctrl.u_P"], ["drive.u_N", "ctrl.u_N"],
+                                    ["ctrl.y", "drive.y"]],
+        inplist=["ctrl.r"], outlist=["drive.y"], inputs=["r"], outputs=["y"])
+    T = np.arange(1000) * 1e-3
+    resp = ct.input_output_response(loop, T, np.full(T.size, 0.01), X0=plant.x0)
+    by_hand = pn.Drive(scn.bench, sample_time=1e-3, substeps=1)
+    m, ys = by_hand.reset(), []
+    for _ in T:
+        ys.append(m.y)
+        m = by_hand.step(K * (0.01 - m.y), -K * (0.01 - m.y))
+    np.testing.assert_array_equal(resp.outputs, ys)
+    assert resp.outputs[-1] > 0.005  # it went most of the way to the 10 mm reference

@@ -69,8 +69,16 @@ def _write_experiment(exp, out: Path) -> list[Path]:
 
     out.mkdir(parents=True, exist_ok=True)
     paths = [exp.result.to_csv(out / "timeseries.csv"), exp.result.events_to_csv(out / "events.csv")]
-    metrics = {"scenario": exp.scenario.name, **exp.metrics,
-               "control_model_r2": exp.model.r2, "substeps": exp.scenario.substeps}
+    from ._version import __version__
+
+    scn = exp.scenario
+    metrics = {"scenario": scn.name, **exp.metrics,
+               "control_model_r2": exp.model.r2, "substeps": scn.substeps,
+               # enough to run it again from this file alone (Scenario.from_dict)
+               "run": {"pneumadrive": __version__, "sample_time_s": scn.sample_time,
+                       "substeps": scn.substeps,
+                       "seed": None if scn.sensors.ideal else scn.sensors.seed,
+                       "scenario": scn.to_dict()}}
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n", encoding="utf-8")
     paths.append(out / "metrics.json")
     fig = plot_experiment(exp.result, title=f"{exp.scenario.name}: {exp.scenario.title}")

@@ -190,6 +190,55 @@ class Drive:
         self.measurement = snapshot.measurement
         self._meas[self.k] = snapshot.measurement
 
+    # --- as a python-control system ---
+    def state_vector(self) -> np.ndarray:
+        """The drive's whole state as floats: the plant state, its modes, the chain's
+        memory, the sample index and the current measurement (for :meth:`as_nlsys`)."""
+        return np.concatenate([
+            self._x, [float(self._D["mode"]), float(self._D["stop"])],
+            [float(self._SM[n]) for n in SENSOR_MEMORY.names],
+            [float(self.k), float(self._ev_count[0])], list(self.measurement)])
+
+    def set_state_vector(self, vec) -> None:
+        """Back to a state given by :meth:`state_vector`."""
+        vec = np.asarray(vec, float)
+        nx, nm = len(self._x), len(SENSOR_MEMORY.names)
+        self._x[:] = vec[:nx]
+        self._D["mode"], self._D["stop"] = int(vec[nx]), int(vec[nx + 1])
+        for i, name in enumerate(SENSOR_MEMORY.names):
+            self._SM[name] = vec[nx + 2 + i]
+        self.k, self._ev_count[0] = int(vec[nx + 2 + nm]), int(vec[nx + 3 + nm])
+        self.measurement = Measurement(*vec[nx + 4 + nm:])
+        self._meas[self.k] = self.measurement
+
+    def as_nlsys(self, name: str = "drive"):
+        """The drive as a python-control discrete-time ``nlsys`` (dt = Ts): inputs u_P,
+        u_N [V]; outputs the measured y, v, a, p_P, p_N; its state the vector of
+        :meth:`state_vector`, starting from :meth:`reset`. The update and output functions
+        are pure functions of that vector, as python-control expects."""
+        try:
+            import control as ct
+        except ImportError:
+            raise ImportError("Drive.as_nlsys: needs python-control (pip install "
+                              "'pneumadrive[interop]')") from None
+        self.reset()
+        x0 = self.state_vector()
+
+        def update(t, x, u, params):
+            self.set_state_vector(x)
+            self._grow(self.k + 2)
+            self.step(u[0], u[1])
+            return self.state_vector()
+
+        def output(t, x, u, params):
+            return np.asarray(x[-5:], float)
+
+        sys = ct.nlsys(update, output, inputs=["u_P", "u_N"],
+                       outputs=["y", "v", "a", "p_P", "p_N"], states=x0.size,
+                       dt=self.sample_time, name=name)
+        sys.x0 = x0
+        return sys
+
     def result(self) -> Result:
         """The Result of the samples so far (the true signals and the measured ones); the
         last sample records the last command applied (simulate's, the command computed
