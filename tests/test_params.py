@@ -1,6 +1,7 @@
 import math
 import tomllib
 
+import numpy as np
 import pytest
 
 import pneumadrive as pd
@@ -111,3 +112,32 @@ def test_replace_validates(bench):
         bench.replace(**{"load.mass": -1.0})
     with pytest.raises(pd.ParameterError, match="load.weight: unknown"):
         bench.replace(**{"load.weight": 1.0})
+
+
+def test_imperial_and_catalogue_units_and_gauge_pressures(tmp_path):
+    """Units outside the built-in table go through pint; a gauge pressure is relative to
+    the bench's own atmosphere."""
+    pytest.importorskip("pint")
+    text = Bench.to_toml(pd.default_bench())
+    text = text.replace('supply_pressure = "700000.0 Pa"', 'supply_pressure = "101.5 psi"')
+    text = text.replace('bore = "0.08 m"', 'bore = "3.15 in"')
+    text = text.replace('max_conductance = "4e-08 m^3/(s Pa)"',
+                        'max_conductance = "4 dm^3/(s bar)"')
+    text = text.replace('mass = "17.0 kg"', 'mass = "17kg"')
+    path = tmp_path / "imperial.toml"
+    path.write_text(text)
+    bench = Bench.from_toml(path)
+    assert bench.supply.supply_pressure == pytest.approx(699817.865, rel=1e-9)
+    assert bench.cylinder.bore == pytest.approx(0.08001, rel=1e-12)
+    assert bench.flow.max_conductance == pytest.approx(4e-8, rel=1e-12)
+    assert bench.load.mass == 17.0
+    r = pd.simulate(bench, np.zeros((50, 2)))
+    assert np.all(np.isfinite(r["p_P"]))
+    b = pd.default_bench()
+    assert b.replace(**{"supply.supply_pressure": "7 barg"}).supply.supply_pressure == 8e5
+    assert b.replace(**{"supply.supply_pressure": "7 bar(g)",
+                        "supply.atmospheric_pressure": "0.95 bar"}).supply.supply_pressure == 7.95e5
+    assert b.replace(**{"supply.supply_temperature": "20 degC"}).supply.supply_temperature == \
+        pytest.approx(293.15)
+    with pytest.raises(pd.ParameterError, match=r"cylinder.bore = '3 N': cannot read 'N' as a unit of m"):
+        b.replace(**{"cylinder.bore": "3 N"})

@@ -38,6 +38,8 @@ class _Section:
     """Common validation of a parameter section (a frozen dataclass of quantities)."""
 
     section: ClassVar[str]
+    # the field a gauge pressure ("6 barg") of this section is relative to, if any
+    gauge_reference: ClassVar[str | None] = None
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -74,6 +76,10 @@ class _Section:
                 f"{cls.section}.{unknown[0]}: unknown parameter; allowed: {', '.join(known)}"
             )
         values = {}
+        atmosphere = None
+        ref = cls.gauge_reference
+        if ref is not None and ref in data:
+            atmosphere = parse_quantity(f"{cls.section}.{ref}", data[ref], "Pa")
         for name, f in known.items():
             dotted = f"{cls.section}.{name}"
             if name not in data:
@@ -82,7 +88,8 @@ class _Section:
                     raise ParameterError(f"{dotted}: missing value (a quantity in {unit})")
                 continue
             if "unit" in f.metadata:
-                values[name] = parse_quantity(dotted, data[name], f.metadata["unit"])
+                values[name] = parse_quantity(dotted, data[name], f.metadata["unit"],
+                                              atmosphere=atmosphere)
             else:
                 values[name] = data[name]
         return cls(**values)
@@ -103,12 +110,17 @@ class _Section:
         """A copy with fields changed; values may carry units (``"160 N"``)."""
         known = {f.name: f for f in fields(self)}
         values = {}
+        ref = self.gauge_reference
+        atmosphere = getattr(self, ref) if ref else None
+        if ref and ref in changes:
+            atmosphere = parse_quantity(f"{self.section}.{ref}", changes[ref], "Pa")
         for key, value in changes.items():
             if key not in known:
                 raise ParameterError(f"{self.section}.{key}: unknown parameter; allowed: "
                                      f"{', '.join(known)}")
             unit = known[key].metadata.get("unit")
-            values[key] = (parse_quantity(f"{self.section}.{key}", value, unit)
+            values[key] = (parse_quantity(f"{self.section}.{key}", value, unit,
+                                          atmosphere=atmosphere)
                            if unit is not None and value is not None else value)
         return dataclasses.replace(self, **values)
 
@@ -300,6 +312,7 @@ class Supply(_Section):
     """Supply, exhaust and atmosphere (absolute pressures)."""
 
     section: ClassVar[str] = "supply"
+    gauge_reference: ClassVar[str | None] = "atmospheric_pressure"
     supply_pressure: float = _q("Pa", 0.0, 1e8, lo_open=True, doc="P_S")
     exhaust_pressure: float = _q("Pa", 0.0, 1e8, lo_open=True, doc="P_E")
     atmospheric_pressure: float = _q("Pa", 0.0, 1e8, lo_open=True, doc="P_atm, on the rod")

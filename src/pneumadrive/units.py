@@ -7,6 +7,7 @@ or a string ``"<number> <unit>"`` with a unit of the field's dimension.
 from __future__ import annotations
 
 import math
+import re
 
 from .errors import ParameterError
 
@@ -42,7 +43,13 @@ _UNITS: dict[str, dict[str, float]] = {
 }
 
 
-def parse_quantity(field: str, value: object, unit: str) -> float:
+_NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
+# gauge pressures: "7 barg", "7 bar(g)", "90 psig", "90 psi(g)" -> relative to the atmosphere
+_GAUGE = re.compile(r"^(.*?)(?:g|\(g\))$")
+
+
+def parse_quantity(field: str, value: object, unit: str, *,
+                   atmosphere: float | None = None) -> float:
     """Return ``value`` in the SI unit ``unit``.
 
     Parameters
@@ -50,7 +57,12 @@ def parse_quantity(field: str, value: object, unit: str) -> float:
     field : str
         Dotted name of the parameter, for error messages.
     value : float or str
-        A number (already in ``unit``) or a string ``"<number> <unit>"``.
+        A number (already in ``unit``) or a string ``"<number> <unit>"`` (the space may
+        be left out: ``"17kg"``). Units of the built-in table are read at once; any other
+        unit of the right dimension (``"101.5 psi"``, ``"3.15 in"``, ``"20 degC"``,
+        ``"1.2 dm^3/(s bar)"``) through pint, if installed (the ``units`` extra).
+        A pressure may be a gauge pressure (``"6 barg"``, ``"6 bar(g)"``, ``"87 psig"``)
+        where the bench's ``atmosphere`` [Pa] is known.
     unit : str
         The field's SI unit, a key of the unit table.
     """
@@ -59,22 +71,28 @@ def parse_quantity(field: str, value: object, unit: str) -> float:
     if isinstance(value, (int, float)):
         number = float(value)
     elif isinstance(value, str):
-        text = value.strip()
-        head, _, tail = text.partition(" ")
-        try:
-            number = float(head)
-        except ValueError:
+        m = _NUMBER.match(value)
+        if m is None:
             raise ParameterError(
                 f"{field} = {value!r}: expected '<number> <unit>' with unit one of "
                 f"{_allowed(unit)}"
-            ) from None
-        spelled = tail.strip()
-        factors = _UNITS[unit]
-        if spelled not in factors:
-            raise ParameterError(
-                f"{field} = {value!r}: unit {spelled or '(none)'!r} is not one of {_allowed(unit)}"
             )
-        number *= factors[spelled]
+        number, spelled = float(m.group(1)), m.group(2)
+        factors = _UNITS[unit]
+        if spelled in factors:
+            number *= factors[spelled]
+        else:
+            gauge = _GAUGE.match(spelled) if unit == "Pa" else None
+            if gauge and gauge.group(1) and (gauge.group(1) in factors
+                                             or _pint_factor(gauge.group(1), unit) is not None):
+                if atmosphere is None:
+                    raise ParameterError(f"{field} = {value!r}: a gauge pressure needs the "
+                                         "bench's atmosphere here; give it absolute")
+                base = gauge.group(1)
+                f = factors.get(base) or _pint_factor(base, unit)
+                number = number * f + atmosphere
+            else:
+                number = _pint_convert(field, value, number, spelled, unit)
     else:
         raise ParameterError(
             f"{field} = {value!r}: expected a number in {unit} or a string '<number> <unit>'"
@@ -82,6 +100,46 @@ def parse_quantity(field: str, value: object, unit: str) -> float:
     if not math.isfinite(number):
         raise ParameterError(f"{field} = {value!r}: must be finite")
     return number
+
+
+_REGISTRY = None
+
+
+def _pint_unit(text: str) -> str:
+    return text.replace("^", "**").replace(" ", "*")
+
+
+def _registry():
+    global _REGISTRY
+    if _REGISTRY is None:
+        import pint
+
+        _REGISTRY = pint.UnitRegistry()
+    return _REGISTRY
+
+
+def _pint_factor(spelled: str, unit: str) -> float | None:
+    """The factor from ``spelled`` to ``unit`` (a unit without an offset), or None."""
+    try:
+        ureg = _registry()
+        return float(ureg.Quantity(1.0, _pint_unit(spelled)).to(_pint_unit(unit)).magnitude)
+    except Exception:
+        return None
+
+
+def _pint_convert(field: str, value: str, number: float, spelled: str, unit: str) -> float:
+    try:
+        ureg = _registry()
+    except ImportError:
+        raise ParameterError(f"{field} = {value!r}: unit {spelled or '(none)'!r} is not one of "
+                             f"{_allowed(unit)} (pip install 'pneumadrive[units]' for any other "
+                             "unit, through pint)") from None
+    try:
+        target = "K" if unit == "K" else _pint_unit(unit)
+        return float(ureg.Quantity(number, _pint_unit(spelled)).to(target).magnitude)
+    except Exception as exc:
+        raise ParameterError(f"{field} = {value!r}: cannot read {spelled!r} as a unit of "
+                             f"{unit} ({type(exc).__name__})") from None
 
 
 def format_quantity(value: float, unit: str) -> str:
