@@ -116,7 +116,8 @@ def test_the_store_drops_a_line_cut_by_a_kill(tmp_path):
     assert set(read_runs(tmp_path)) == {0, 1, 2}
 
 
-def test_interrupted_then_resumed_every_run_exactly_once(tmp_path):
+@pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, -signal.SIGTERM)])
+def test_interrupted_then_resumed_every_run_exactly_once(tmp_path, sig, code):
     out = tmp_path / "c"
     args = [sys.executable, "-m", "pneumadrive.cli", "sweep", "paper-fig10",
             "--set", f"{STRIBECK}=80:200:30", "--seeds", "2", "--workers", "1",
@@ -124,11 +125,11 @@ def test_interrupted_then_resumed_every_run_exactly_once(tmp_path):
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             env={**os.environ, "PYTHONUNBUFFERED": "1"})
     deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and len(read_runs(out)) < 5:
+    while time.monotonic() < deadline and len(read_runs(out)) < 1:
         time.sleep(0.1)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     proc.communicate(timeout=60)
-    assert proc.returncode == 130
+    assert proc.returncode == code
     partial = read_runs(out)
     assert 0 < len(partial) < 60, len(partial)
     assert not (out / "runs.csv").exists()  # the table is written only at the end

@@ -77,6 +77,7 @@ def test_an_unknown_length_grows_and_bad_commands_are_refused(setup):
         pn.Drive(scn.bench, samples=0)
 
 
+@pytest.mark.filterwarnings("ignore:Unused output")  # python-control: v, a, p_* unused
 def test_the_drive_closes_a_python_control_interconnection(setup):
     """The README's example: the drive as a python-control nlsys, under a discrete
     P controller built in python-control; the same as stepping the Drive by hand."""
