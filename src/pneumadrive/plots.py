@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from matplotlib.figure import Figure
 
-from .params import Bench
-from .result import Result
+if TYPE_CHECKING:  # Result.plot() calls these: a type here, no import at run time
+    from .params import Bench
+    from .result import Result
 
 
 def plot_drive(result: Result, bench: Bench, *, title: str = "") -> Figure:

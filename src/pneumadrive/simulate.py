@@ -125,6 +125,16 @@ def initial_vector(bench: Bench, initial: InitialState, *, position: float = 0.0
     return x0, DISCRETE.pack(mode=mode, stop=stop), P, T, plant
 
 
+def check_run(bench, sample_time, substeps) -> None:
+    """The checks every run of the plant makes of its bench, sample time and step."""
+    if not isinstance(bench, Bench):
+        raise ParameterError(f"bench: expected a Bench, got {type(bench).__name__}")
+    if not (isinstance(sample_time, (int, float)) and 0.0 < sample_time <= 0.1):
+        raise ParameterError(f"sample_time = {sample_time!r} s: allowed range (0, 0.1] s")
+    if isinstance(substeps, bool) or not isinstance(substeps, int) or not 1 <= substeps <= 10_000:
+        raise ParameterError(f"substeps = {substeps!r}: expected an integer in [1, 10000]")
+
+
 def _commands_array(commands, duration, sample_time) -> np.ndarray:
     if callable(commands):
         if duration is None:
@@ -194,12 +204,7 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
     ParameterError
         Bad input. SimulationError: the state went non-finite or non-physical.
     """
-    if not isinstance(bench, Bench):
-        raise ParameterError(f"bench: expected a Bench, got {type(bench).__name__}")
-    if not (isinstance(sample_time, (int, float)) and 0.0 < sample_time <= 0.1):
-        raise ParameterError(f"sample_time = {sample_time!r} s: allowed range (0, 0.1] s")
-    if isinstance(substeps, bool) or not isinstance(substeps, int) or not 1 <= substeps <= 10_000:
-        raise ParameterError(f"substeps = {substeps!r}: expected an integer in [1, 10000]")
+    check_run(bench, sample_time, substeps)
     if duration is not None and not (isinstance(duration, (int, float)) and duration > 0):
         raise ParameterError(f"duration = {duration!r} s: must be > 0")
     closed = hasattr(inputs, "step") and hasattr(inputs, "reset")

@@ -25,7 +25,7 @@ from .result import Event, Result
 from .sensing.sensors import (SENSOR_MEMORY, SensorChain, noise_table, pack_sensors,
                               start_velocity_stage)
 from .simulate import (_STATUS, DEFAULT_SAMPLE_TIME, DEFAULT_SUBSTEPS, InitialState,
-                       initial_vector)
+                       check_run, initial_vector)
 
 MEASURED = ("y_meas", "v_meas", "a_meas", "p_P_meas", "p_N_meas")
 
@@ -66,12 +66,7 @@ class Drive:
                  substeps: int = DEFAULT_SUBSTEPS, sensors: SensorChain | None = None,
                  initial: InitialState | None = None, samples: int | None = None,
                  max_events: int = 100_000):
-        if not isinstance(bench, Bench):
-            raise ParameterError(f"bench: expected a Bench, got {type(bench).__name__}")
-        if not (isinstance(sample_time, (int, float)) and 0.0 < sample_time <= 0.1):
-            raise ParameterError(f"sample_time = {sample_time!r} s: allowed range (0, 0.1] s")
-        if isinstance(substeps, bool) or not isinstance(substeps, int) or not 1 <= substeps <= 10_000:
-            raise ParameterError(f"substeps = {substeps!r}: expected an integer in [1, 10000]")
+        check_run(bench, sample_time, substeps)
         if samples is not None and (isinstance(samples, bool) or not isinstance(samples, int)
                                     or samples < 1):
             raise ParameterError(f"samples = {samples!r}: expected an integer >= 1")
