@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 
 import pneumadrive as pn
-from pneumadrive.campaign import parse_spec, plan, sweep
+from pneumadrive.campaign import parse_spec, sweep
 from pneumadrive.campaign.design import Distribution, Values, design_points
 from pneumadrive.campaign.runner import flat_metrics
 from pneumadrive.campaign.store import Store, read_runs
