@@ -77,3 +77,17 @@ def test_defaults_are_the_dataclasses():
     assert bare.identification == type(scn.identification)()
     assert ControllerSpec.from_dict({"law": "switching"}).switching == type(
         scn.controller.switching)()
+
+
+@pytest.mark.parametrize("name", ["/some/where/victim", "../../escaped", "..", "a b", ""])
+def test_a_scenario_name_is_never_a_path(name):
+    data = load_scenario("paper-fig10").to_dict()
+    data["name"] = name
+    with pytest.raises(pd.ParameterError, match="expected a plain name"):
+        Scenario.from_dict(data)
+
+
+def test_compare_refuses_a_scenario_twice(capsys):
+    from pneumadrive.cli import main
+    assert main(["compare", "paper-fig10", "paper-fig10"]) == 2
+    assert "given twice" in capsys.readouterr().err

@@ -164,6 +164,11 @@ def _cmd_compare(args) -> int:
 
     settings = _settings(args.set)
     loaded = [_load(s, settings) for s in args.scenarios]  # all refused before any runs
+    names = [s.name for s in loaded]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ParameterError(f"compare: scenario {twice[0]!r} given twice (each writes its "
+                             "own folder)")
     choices = ("ideal", "bench") if args.sensors == "both" else (args.sensors,)
     scenarios = [_with_sensors(s, c) for s in loaded for c in choices]
     experiments = []

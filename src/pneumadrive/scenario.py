@@ -17,6 +17,7 @@ through :meth:`Scenario.to_dict` / :meth:`Scenario.from_dict` and TOML, and
 from __future__ import annotations
 
 import dataclasses
+import re
 import tomllib
 from dataclasses import dataclass, field, fields
 from importlib import resources
@@ -36,6 +37,7 @@ from .trajectory import Trajectory
 from .units import format_quantity, parse_quantity
 
 LAWS = ("position", "switching")
+_NAME = re.compile(r"[A-Za-z0-9._-]{1,100}")
 CHAINS = ("bench", "ideal")
 _TOP = ("name", "title", "description", "bench", "controller", "trajectory", "simulation",
         "identification", "metrics", "initial", "paper", "sensors")
@@ -273,6 +275,11 @@ class Scenario:
     description: str = ""
 
     def __post_init__(self) -> None:
+        # the name becomes a folder under --out: a plain name, never a path
+        if not (isinstance(self.name, str) and _NAME.fullmatch(self.name)
+                and self.name not in (".", "..")):
+            raise ParameterError(f"name = {self.name!r}: expected a plain name of letters, "
+                                 "digits, '.', '_' and '-' (it names the run's folder)")
         if not (isinstance(self.sample_time, float) and 0.0 < self.sample_time <= 0.1):
             raise ParameterError(f"simulation.sample_time = {self.sample_time!r} s: allowed "
                                  "range (0, 0.1] s")
