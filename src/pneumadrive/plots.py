@@ -11,6 +11,28 @@ if TYPE_CHECKING:  # Result.plot() calls these: a type here, no import at run ti
     from .params import Bench
     from .result import Result
 
+# a line of more samples than this is drawn through its envelope (see _thin)
+MAX_POINTS = 4000
+
+
+def _thin(t: np.ndarray, y: np.ndarray, points: int = MAX_POINTS):
+    """(t, y) of at most about 2 ``points`` samples that draw like the full line: in each
+    of ``points`` buckets of consecutive samples, its lowest and its highest, in time
+    order, so that a spike of one sample still shows. Short lines are returned as they
+    are."""
+    y = np.asarray(y)
+    n = y.size
+    if n <= 2 * points:
+        return t, y
+    size = -(-n // points)
+    whole = n // size * size
+    blocks = y[:whole].reshape(-1, size)
+    start = np.arange(blocks.shape[0]) * size
+    idx = np.sort(np.stack([start + blocks.argmin(axis=1), start + blocks.argmax(axis=1)],
+                           axis=1), axis=1).ravel()
+    idx = np.concatenate([idx, np.arange(whole, n)])
+    return t[idx], y[idx]
+
 
 def plot_drive(result: Result, bench: Bench, *, title: str = "") -> Figure:
     """Six panels of a drive run: position, velocity, pressures, valve commands and spools,
@@ -19,38 +41,38 @@ def plot_drive(result: Result, bench: Bench, *, title: str = "") -> Figure:
     fig = Figure(figsize=(10, 11), layout="constrained")
     axes = fig.subplots(6, 1, sharex=True)
     ax = axes[0]
-    ax.plot(t, 1e3 * result["y"], color="C0")
+    ax.plot(*_thin(t, 1e3 * result["y"]), color="C0")
     half = 1e3 * bench.cylinder.stroke / 2
     ax.axhline(half, color="0.5", lw=0.8, ls=":")
     ax.axhline(-half, color="0.5", lw=0.8, ls=":")
     ax.set_ylabel("y [mm]")
-    axes[1].plot(t, 1e3 * result["v"], color="C0")
+    axes[1].plot(*_thin(t, 1e3 * result["v"]), color="C0")
     axes[1].set_ylabel("v [mm/s]")
     ax = axes[2]
-    ax.plot(t, result["p_P"] / 1e5, label="$p_P$")
-    ax.plot(t, result["p_N"] / 1e5, label="$p_N$")
+    ax.plot(*_thin(t, result["p_P"] / 1e5), label="$p_P$")
+    ax.plot(*_thin(t, result["p_N"] / 1e5), label="$p_N$")
     ax.set_ylabel("p [bar]")
     ax.legend(loc="upper right", ncol=2, fontsize="small")
     ax = axes[3]
-    ax.plot(t, result["u_P"], lw=0.8, label="$u_P$ command")
-    ax.plot(t, result["u_N"], lw=0.8, label="$u_N$ command")
-    ax.plot(t, result["x_P"], lw=0.8, ls="--", label="$u_P$ spool")
-    ax.plot(t, result["x_N"], lw=0.8, ls="--", label="$u_N$ spool")
+    ax.plot(*_thin(t, result["u_P"]), lw=0.8, label="$u_P$ command")
+    ax.plot(*_thin(t, result["u_N"]), lw=0.8, label="$u_N$ command")
+    ax.plot(*_thin(t, result["x_P"]), lw=0.8, ls="--", label="$u_P$ spool")
+    ax.plot(*_thin(t, result["x_N"]), lw=0.8, ls="--", label="$u_N$ spool")
     ax.set_ylabel("u [V]")
     ax.legend(loc="upper right", ncol=4, fontsize="small")
     ax = axes[4]
     fr = bench.friction
     ax.axhspan(-fr.static_force_neg, fr.static_force_pos, color="C2", alpha=0.15,
                label="stiction band (Eq. 13)")
-    ax.plot(t, result["F_a"], color="C3", lw=0.9, label="applied force $F_a$")
-    ax.plot(t, result["F_f"], color="k", lw=0.8, ls="--", label="dry friction $F_f$")
+    ax.plot(*_thin(t, result["F_a"]), color="C3", lw=0.9, label="applied force $F_a$")
+    ax.plot(*_thin(t, result["F_f"]), color="k", lw=0.8, ls="--", label="dry friction $F_f$")
     lim = 3 * max(fr.static_force_pos, fr.static_force_neg)
     lo, hi = np.min(result["F_a"]), np.max(result["F_a"])
     ax.set_ylim(max(lo, -lim) - 10, min(hi, lim) + 10)
     ax.set_ylabel("force [N]")
     ax.legend(loc="upper right", ncol=3, fontsize="small")
     ax = axes[5]
-    ax.step(t, result["mode"], where="post", color="C4")
+    ax.step(*_thin(t, result["mode"]), where="post", color="C4")
     ax.set_yticks([-1, 0, 1], ["slip -", "stick", "slip +"])
     ax.set_ylim(-1.4, 1.4)
     ax.set_xlabel("t [s]")
@@ -71,43 +93,45 @@ def plot_experiment(result: Result, *, title: str = "") -> Figure:
     fig = Figure(figsize=(10, 13), layout="constrained")
     axes = fig.subplots(7, 1, sharex=True)
     ax = axes[0]
-    ax.plot(t, 1e3 * result["y_d"], color="0.4", lw=1.2, ls="--", label="$y_d$")
-    ax.plot(t, 1e3 * result["y"], color="C0", lw=1.0, label="$y$")
+    ax.plot(*_thin(t, 1e3 * result["y_d"]), color="0.4", lw=1.2, ls="--", label="$y_d$")
+    ax.plot(*_thin(t, 1e3 * result["y"]), color="C0", lw=1.0, label="$y$")
     ax.set_ylabel("position [mm]")
     ax.legend(loc="upper right", ncol=2, fontsize="small")
     ax = axes[1]
     if "y_meas" in result.signals and result.info.get("sensors", "ideal") != "ideal":
-        ax.plot(t, 1e3 * (result["y_meas"] - result["y_d"]), color="0.6", lw=0.5,
+        ax.plot(*_thin(t, 1e3 * (result["y_meas"] - result["y_d"])), color="0.6", lw=0.5,
                 label="measured $y_m - y_d$")
-    ax.plot(t, 1e3 * (result["y"] - result["y_d"]), color="C0", lw=0.8, label="true $y - y_d$")
+    ax.plot(*_thin(t, 1e3 * (result["y"] - result["y_d"])), color="C0", lw=0.8,
+            label="true $y - y_d$")
     ax.axhline(0.0, color="0.5", lw=0.6)
     ax.set_ylabel("error [mm]")
     ax.legend(loc="upper right", ncol=2, fontsize="small")
     regulated = result["ctrl_mode"] == 1
     for ax, name in ((axes[2], "p_P"), (axes[3], "p_N")):
-        ax.plot(t, result[name] / 1e5, color="C0" if name == "p_P" else "C1", lw=0.9,
+        ax.plot(*_thin(t, result[name] / 1e5), color="C0" if name == "p_P" else "C1", lw=0.9,
                 label=f"${name[0]}_{name[2]}$")
         ref = np.where(regulated, result[f"{name}_d"], np.nan) / 1e5  # drawn where regulated
-        ax.plot(t, ref, color="k", lw=1.0, ls="--", label=f"${name[0]}_{name[2]}^d$ (held)")
+        ax.plot(*_thin(t, ref), color="k", lw=1.0, ls="--",
+                label=f"${name[0]}_{name[2]}^d$ (held)")
         ax.set_ylabel(f"${name[0]}_{name[2]}$ [bar]")
         ax.legend(loc="upper right", ncol=2, fontsize="small")
     ax = axes[4]
-    ax.plot(t, result["u_P"], lw=0.7, label="$u_P$")
-    ax.plot(t, result["u_N"], lw=0.7, label="$u_N$")
+    ax.plot(*_thin(t, result["u_P"]), lw=0.7, label="$u_P$")
+    ax.plot(*_thin(t, result["u_N"]), lw=0.7, label="$u_N$")
     ax.set_ylabel("u [V]")
     ax.legend(loc="upper right", ncol=2, fontsize="small")
     ax = axes[5]
     lo, hi = result.info["stiction_band"]
     ax.axhspan(lo, hi, color="C2", alpha=0.15, label="stiction band (Eq. 13)")
-    ax.plot(t, result["F_a"], color="C3", lw=0.8, label="applied force $F_a$")
-    ax.plot(t, result["F_f"], color="k", lw=0.7, ls="--", label="dry friction $F_f$")
+    ax.plot(*_thin(t, result["F_a"]), color="C3", lw=0.8, label="applied force $F_a$")
+    ax.plot(*_thin(t, result["F_f"]), color="k", lw=0.7, ls="--", label="dry friction $F_f$")
     lim = 3 * max(abs(lo), abs(hi))
     ax.set_ylim(max(np.min(result["F_a"]), -lim) - 10, min(np.max(result["F_a"]), lim) + 10)
     ax.set_ylabel("force [N]")
     ax.legend(loc="upper right", ncol=3, fontsize="small")
     ax = axes[6]
-    ax.step(t, result["ctrl_mode"], where="post", color="C4", label="controller")
-    ax.step(t, 0.5 * result["mode"] - 1.6, where="post", color="C3", lw=0.8,
+    ax.step(*_thin(t, result["ctrl_mode"]), where="post", color="C4", label="controller")
+    ax.step(*_thin(t, 0.5 * result["mode"] - 1.6), where="post", color="C3", lw=0.8,
             label="friction (stick at -1.6)")
     ax.set_yticks([-2.1, -1.6, -1.1, 0, 1], ["slip -", "stick", "slip +", "position", "pressure"])
     ax.set_ylim(-2.4, 1.4)
@@ -163,7 +187,7 @@ def plot_result(result: Result, *, title: str = "") -> Figure:
     axes = fig.subplots(len(panels), 1, sharex=True)
     for ax, (names, scale, label) in zip(axes, panels):
         for name in (names,) if isinstance(names, str) else names:
-            ax.plot(t, scale * result[name], lw=0.8, label=name)
+            ax.plot(*_thin(t, scale * result[name]), lw=0.8, label=name)
         ax.set_ylabel(label)
         if not isinstance(names, str):
             ax.legend(loc="upper right", fontsize="small", ncol=2)
