@@ -17,7 +17,7 @@ def test_a_long_line_keeps_its_envelope_and_its_spikes():
     assert tt[np.argmax(yy)] == t[12_345]
     # every bucket's extremes are there
     size = -(-y.size // 1000)
-    for k in (0, 17, 500, 999):
+    for k in (0, 17, 500, y.size // size - 1):
         block = y[k * size:(k + 1) * size]
         assert block.max() in yy and block.min() in yy
 
