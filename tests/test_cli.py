@@ -101,7 +101,7 @@ def test_compare_prints_ours_beside_the_papers(capsys):
     assert main(["compare", "paper-fig10", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data[0]["scenario"] == "paper-fig10"
-    assert data[0]["paper"]["max_dynamic_error_m"] == pytest.approx(1.65e-3)
+    assert data[0]["paper"]["max_dynamic_error_measured_m"] == pytest.approx(1.65e-3)
 
 
 def test_compare_refuses_a_bad_scenario_before_running_any(tmp_path, capsys):

@@ -173,3 +173,21 @@ def test_a_static_phase_shorter_than_the_detection_window_is_measured():
     scn = load_scenario("paper-fig10").replace(**{"trajectory.end": "26.005 s"})
     m = run_scenario(scn).metrics
     assert m["static_phases"][-1]["t_end"] == 26.005
+
+
+@pytest.mark.parametrize("seed, runaways, held_slips", [(2, 1, 0), (8, 1, 1)])
+def test_the_papers_supervisor_runs_away_on_the_seeds_that_show_it(seed, runaways, held_slips):
+    """paper-fig10 through the bench chain: seed 2 captures the pressures just after a
+    breakaway and runs to eps_back (a runaway, though no slip began while held); seed 8
+    breaks away while held, at 14.63 s, and runs to eps_back too."""
+    scn = load_scenario("paper-fig10")
+    m = run_scenario(scn.with_sensors(scn.sensors.with_seed(seed))).metrics
+    assert len(m["runaways"]) == runaways
+    assert len(m["slip_events_after_switch"]) == held_slips
+    assert all(r["travel_m"] > 3e-3 for r in m["runaways"])  # eps_back = 10 eps1
+
+
+def test_the_papers_supervisor_runs_away_with_ideal_sensors_at_stribeck_150():
+    scn = load_scenario("paper-fig10").replace(**{"friction.stribeck_constant": 150})
+    m = run_scenario(scn.with_sensors(SensorChain.ideal_sensors())).metrics
+    assert [round(r["t"], 3) for r in m["runaways"]] == [3.02]

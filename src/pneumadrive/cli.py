@@ -81,7 +81,8 @@ def _write_experiment(exp, out: Path) -> list[Path]:
                        "scenario": scn.to_dict()}}
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n", encoding="utf-8")
     paths.append(out / "metrics.json")
-    fig = plot_experiment(exp.result, title=f"{exp.scenario.name}: {exp.scenario.title}")
+    fig = plot_experiment(exp.result, title=f"{exp.scenario.name}: {exp.scenario.title}",
+                          metrics=exp.metrics)
     fig.savefig(out / "figure.png", dpi=100)
     paths.append(out / "figure.png")
     return paths
@@ -129,9 +130,11 @@ def _cmd_run(args) -> int:
     exp = run_scenario(scn)
     paths = _write_experiment(exp, Path(args.out))
     m = exp.metrics
-    print(f"{scn.name}: max dynamic error {1e3 * m['max_dynamic_error_m']:.3f} mm, mean static "
-          f"error {1e3 * m['mean_static_error_m']:.3f} mm, {len(m['slip_events'])} slip events "
-          f"in static phases ({len(m['slip_events_after_switch'])} after a switch); "
+    print(f"{scn.name}: max dynamic error {1e3 * m['max_dynamic_error_measured_m']:.3f} mm, "
+          f"mean static error {1e3 * m['mean_static_error_measured_m']:.3f} mm (measured; true "
+          f"{1e3 * m['max_dynamic_error_m']:.3f}, {1e3 * m['mean_static_error_m']:.3f} mm), "
+          f"{len(m['slip_events'])} slip events in static phases "
+          f"({len(m['slip_events_after_switch'])} while held), {len(m['runaways'])} runaways; "
           f"wrote {', '.join(str(p) for p in paths)}")
     if args.seeds > 1:
         if scn.sensors.ideal:

@@ -85,11 +85,18 @@ def plot_drive(result: Result, bench: Bench, *, title: str = "") -> Figure:
     return fig
 
 
-def plot_experiment(result: Result, *, title: str = "") -> Figure:
+def plot_experiment(result: Result, *, title: str = "", metrics: dict | None = None) -> Figure:
     """The panels of the paper's Fig. 9/10: position and desired position, position
     error, p_P and p_N with their desired values (while regulated), u_P and u_N, the
-    friction force against the stiction band (Eq. 13), and the controller's mode."""
+    friction force against the stiction band (Eq. 13), and the controller's mode.
+
+    Visible slips in static phases are red lines; with ``metrics`` (of
+    :func:`pneumadrive.compute_metrics`), runaways are marked on the error panel."""
     t = result.t
+    if metrics is None:
+        from .metrics import compute_metrics
+
+        metrics = compute_metrics(result)
     fig = Figure(figsize=(10, 13), layout="constrained")
     axes = fig.subplots(7, 1, sharex=True)
     ax = axes[0]
@@ -104,6 +111,11 @@ def plot_experiment(result: Result, *, title: str = "") -> Figure:
     ax.plot(*_thin(t, 1e3 * (result["y"] - result["y_d"])), color="C0", lw=0.8,
             label="true $y - y_d$")
     ax.axhline(0.0, color="0.5", lw=0.6)
+    for i, run in enumerate(metrics.get("runaways", [])):
+        ax.axvline(run["t"], color="C1", lw=1.5,
+                   label="runaway while held" if i == 0 else None)
+        ax.annotate(f"runaway {1e3 * run['travel_m']:.1f} mm", (run["t"], 0.0),
+                    xytext=(4, 12), textcoords="offset points", color="C1", fontsize="small")
     ax.set_ylabel("error [mm]")
     ax.legend(loc="upper right", ncol=2, fontsize="small")
     regulated = result["ctrl_mode"] == 1
@@ -139,9 +151,8 @@ def plot_experiment(result: Result, *, title: str = "") -> Figure:
     ax.set_xlabel("t [s]")
     for a in axes:
         a.grid(True, lw=0.3)
-        for e in result.events_of("breakaway+", "breakaway-"):
-            if result["v_d"][min(int(round(e.t / result.sample_time)), t.size - 1)] == 0.0:
-                a.axvline(e.t, color="C3", lw=0.5, alpha=0.35)
+        for slip in metrics.get("slip_events", []):
+            a.axvline(slip["t"], color="C3", lw=0.5, alpha=0.35)
     if title:
         fig.suptitle(title)
     return fig

@@ -4,10 +4,14 @@ dicts only; the CLI prints what these return."""
 
 from __future__ import annotations
 
-SPREAD_KEYS = (("max_dynamic_error_m", 1e3, "max dynamic error [mm]"),
-               ("mean_static_error_m", 1e3, "mean static error [mm]"),
+SPREAD_KEYS = (("max_dynamic_error_measured_m", 1e3, "max dynamic error, measured [mm]"),
+               ("mean_static_error_measured_m", 1e3, "mean static error, measured [mm]"),
+               ("max_dynamic_error_m", 1e3, "max dynamic error, true [mm]"),
+               ("mean_static_error_m", 1e3, "mean static error, true [mm]"),
                ("slip_events", 1.0, "slip events, static"),
                ("slip_events_after_switch", 1.0, "slip events after switch"),
+               ("runaways", 1.0, "runaways while held"),
+               ("micro_slip_events", 1.0, "micro-slips"),
                ("slip_events_detected", 1.0, "slip events, detected"),
                ("pressure_drift_pa_per_s", 1e-3, "pressure drift [kPa/s]"),
                ("min_stiction_margin_n", 1.0, "min stiction margin [N]"))
@@ -17,7 +21,8 @@ def seed_spread(runs: list[dict]) -> dict:
     """Mean, standard deviation, min and max of each metric over runs (lists count)."""
     out = {}
     for key, _, _ in SPREAD_KEYS:
-        values = [len(r[key]) if isinstance(r[key], list) else r[key] for r in runs]
+        values = [len(r[key]) if isinstance(r[key], list) else r[key] for r in runs
+                  if key in r]
         arr = [float(v) for v in values if v is not None]
         if arr:
             mean = sum(arr) / len(arr)
@@ -37,13 +42,14 @@ def spread_table(spread: dict, n: int) -> str:
 
 
 def paper_values(scn) -> dict:
-    """The values the paper reports for a scenario, in SI, keyed like the metrics."""
+    """The values the paper reports for a scenario, in SI, keyed like the metrics: the
+    paper's errors are what its sensors read, so they go with the measured ones."""
     p = scn.paper
     out = {}
     if p.max_dynamic_error is not None:
-        out["max_dynamic_error_m"] = p.max_dynamic_error
+        out["max_dynamic_error_measured_m"] = p.max_dynamic_error
     if p.mean_static_error is not None:
-        out["mean_static_error_m"] = p.mean_static_error
+        out["mean_static_error_measured_m"] = p.mean_static_error
     if p.slip_events is not None:
         out["slip_events_t"] = list(p.slip_events)
     return out
@@ -51,15 +57,23 @@ def paper_values(scn) -> dict:
 
 def comparison_table(experiments) -> str:
     """One side-by-side text table: for each scenario our value and the paper's."""
-    rows = [("max dynamic error [mm]", lambda m: f"{1e3 * m['max_dynamic_error_m']:.3f}",
-             lambda p: f"{1e3 * p['max_dynamic_error_m']:.2f}" if "max_dynamic_error_m" in p else "-"),
-            ("mean static error [mm]", lambda m: f"{1e3 * m['mean_static_error_m']:.3f}",
-             lambda p: f"{1e3 * p['mean_static_error_m']:.2f}" if "mean_static_error_m" in p else "-"),
-            ("slip events, static (plant)", lambda m: str(len(m["slip_events"])),
-             lambda p: str(len(p["slip_events_t"])) if "slip_events_t" in p else "-"),
-            ("  after the switch", lambda m: str(len(m["slip_events_after_switch"])),
-             lambda p: "-"),
-            ("slip events, detected", lambda m: str(len(m["slip_events_detected"])), lambda p: "-"),
+    def mm(key):
+        return (lambda m: f"{1e3 * m[key]:.3f}",
+                lambda p: f"{1e3 * p[key]:.2f}" if key in p else "-")
+
+    def count(key, paper=lambda p: "-"):
+        return (lambda m: str(len(m[key])), paper)
+
+    rows = [("max dynamic error, measured [mm]", *mm("max_dynamic_error_measured_m")),
+            ("mean static error, measured [mm]", *mm("mean_static_error_measured_m")),
+            ("max dynamic error, true [mm]", *mm("max_dynamic_error_m")),
+            ("mean static error, true [mm]", *mm("mean_static_error_m")),
+            ("slip events, static (plant)", *count("slip_events", lambda p: str(len(
+                p["slip_events_t"])) if "slip_events_t" in p else "-")),
+            ("  while held", *count("slip_events_after_switch")),
+            ("runaways while held", *count("runaways")),
+            ("micro-slips (< 10 um)", *count("micro_slip_events")),
+            ("slip events, detected", *count("slip_events_detected")),
             ("last phase slips at [s]", lambda m: _last_phase_slips(m),
              lambda p: ", ".join(f"{x:g}" for x in p.get("slip_events_t", [])) or "none"),
             ("pressure drift [kPa/s]", lambda m: f"{m['pressure_drift_pa_per_s'] / 1e3:.2f}",
@@ -83,22 +97,20 @@ def comparison_table(experiments) -> str:
 
 
 def rows_table(experiments) -> str:
-    """One row per experiment: the metrics that compare laws (the paper's value, where it
-    reports one, in brackets)."""
+    """One row per experiment: the metrics that compare laws, the errors as measured (the
+    paper's value, where it reports one, in brackets)."""
     header = ["scenario", "sensors", "max dyn. error [mm]", "mean static error [mm]",
-              "slips (static)", "after switch", "detected", "drift [kPa/s]"]
+              "slips (static)", "while held", "runaways", "detected", "drift [kPa/s]"]
     table = [header]
     for e in experiments:
         m, p = e.metrics, paper_values(e.scenario)
-        static = f"{1e3 * m['mean_static_error_m']:.3f}"
-        if "mean_static_error_m" in p:
-            static += f" ({1e3 * p['mean_static_error_m']:.2f})"
-        dyn = f"{1e3 * m['max_dynamic_error_m']:.3f}"
-        if "max_dynamic_error_m" in p:
-            dyn += f" ({1e3 * p['max_dynamic_error_m']:.2f})"
-        table.append([e.scenario.name, e.result.info.get("sensors", "ideal").split(" ")[0], dyn,
-                      static, str(len(m["slip_events"])), str(len(m["slip_events_after_switch"])),
-                      str(len(m["slip_events_detected"])), f"{m['pressure_drift_pa_per_s'] / 1e3:.2f}"])
+        cells = []
+        for key in ("max_dynamic_error_measured_m", "mean_static_error_measured_m"):
+            cells.append(f"{1e3 * m[key]:.3f}" + (f" ({1e3 * p[key]:.2f})" if key in p else ""))
+        table.append([e.scenario.name, e.result.info.get("sensors", "ideal").split(" ")[0],
+                      *cells, str(len(m["slip_events"])), str(len(m["slip_events_after_switch"])),
+                      str(len(m["runaways"])), str(len(m["slip_events_detected"])),
+                      f"{m['pressure_drift_pa_per_s'] / 1e3:.2f}"])
     widths = [max(len(r[i]) for r in table) for i in range(len(header))]
     lines = ["  ".join(c.ljust(w) if i < 2 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths)))
              for r in table]

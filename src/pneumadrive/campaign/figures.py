@@ -6,10 +6,11 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-METRICS = (("max_dynamic_error_m", 1e3, "max dynamic error [mm]"),
-           ("mean_static_error_m", 1e3, "mean static error [mm]"),
+METRICS = (("max_dynamic_error_measured_m", 1e3, "max dynamic error, measured [mm]"),
+           ("mean_static_error_measured_m", 1e3, "mean static error, measured [mm]"),
            ("slip_events", 1.0, "slips in static phases"),
-           ("slip_events_after_switch", 1.0, "slips after the switch"),
+           ("slip_events_after_switch", 1.0, "slips while held"),
+           ("runaways", 1.0, "runaways while held"),
            ("pressure_drift_pa_per_s", 1e-3, "pressure drift [kPa/s]"))
 
 
@@ -49,7 +50,7 @@ def plot_histograms(table, *, title: str = "") -> Figure:
     axes = np.atleast_1d(fig.subplots(1, len(shown)))
     for ax, (key, scale, label) in zip(axes, shown):
         y = ok[key].astype(float) * scale
-        discrete = key.startswith("slip_events")
+        discrete = key.startswith("slip_events") or key == "runaways"
         bins = np.arange(y.min() - 0.5, y.max() + 1.5) if discrete else 20
         ax.hist(y, bins=bins, color="C0", alpha=0.8)
         ax.axvline(y.median(), color="k", lw=1, ls="--")

@@ -430,8 +430,8 @@ def _write_outputs(folder: Path, table, params: list[str], *, name: str = "") ->
 
 def summarise(table, params: list[str]):
     """Per value of each swept parameter (or over all runs): the number of runs, the
-    median and the 2.5 / 97.5 % quantiles of each metric, and the rate of runs with
-    slips after the switch."""
+    median and the 2.5 / 97.5 % quantiles of each metric, and the rates of runs with
+    slips in static phases, slips while held and runaways."""
     import pandas as pd
 
     ok = table[table["status"] == "ok"]
@@ -449,8 +449,11 @@ def summarise(table, params: list[str]):
             row[f"{m}_median"] = col.median()
             row[f"{m}_q2.5"] = col.quantile(0.025)
             row[f"{m}_q97.5"] = col.quantile(0.975)
-        if "slip_events_after_switch" in group:
-            row["rate_slips_after_switch"] = float((group["slip_events_after_switch"] > 0).mean())
+        for key, rate in (("slip_events", "rate_slips"),
+                          ("slip_events_after_switch", "rate_slips_after_switch"),
+                          ("runaways", "rate_runaways")):
+            if key in group:
+                row[rate] = float((group[key] > 0).mean())
         out.append(row)
     return pd.DataFrame(out)
 

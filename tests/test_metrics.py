@@ -1,0 +1,109 @@
+"""The metrics on constructed Results whose answers are known by construction: visible
+slips, micro-slips and settling slips, slips while held (one that began before the switch
+included), runaways, errors on the measured and on the true position, drift and slope."""
+
+import numpy as np
+import pytest
+
+from pneumadrive import MetricOptions, compute_metrics
+from pneumadrive.result import Event, Result
+
+TS = 1e-3
+
+
+def experiment(n=4000, move_end=1000):
+    """A move over [0, 1 s) then a static phase to 4 s at y_d = 0.1 m; the carriage at
+    rest on the target, pressures constant, ideal measurement."""
+    t = np.arange(n) * TS
+    v_d = np.where(np.arange(n) < move_end, 0.1, 0.0)
+    y_d = np.where(np.arange(n) < move_end, 0.1 * t - 0.1 * t[move_end] + 0.1, 0.1)
+    s = {"y": y_d.copy(), "y_d": y_d, "v_d": v_d, "v": v_d.copy(), "y_meas": y_d.copy(),
+         "p_P": np.full(n, 5e5), "p_N": np.full(n, 5e5), "F_a": np.zeros(n),
+         "ctrl_mode": np.zeros(n)}
+    return t, s
+
+
+def result(t, s, events=()):
+    return Result(t=t, signals=s, units={k: "" for k in s}, events=list(events),
+                  sample_time=TS, info={"stiction_band": (-100.0, 100.0)})
+
+
+def slip(s, t, i0, i1, travel):
+    """The carriage slips over samples [i0, i1) by ``travel`` and sticks there; the
+    plant's events at the instants between samples."""
+    s["y"][i0:] += np.minimum(np.arange(s["y"].size - i0) / (i1 - i0), 1.0) * travel
+    return [Event(t[i0] - 0.4 * TS, "breakaway+"), Event(t[i1] - 0.6 * TS, "stick")]
+
+
+def test_visible_slips_micro_slips_and_settling_are_told_apart():
+    t, s = experiment()
+    events = (slip(s, t, 1100, 1150, 0.2e-3)     # within the settling time: settling
+              + slip(s, t, 2000, 2004, 4e-6)     # 4 um: a micro-slip
+              + slip(s, t, 3000, 3040, 0.25e-3))  # a visible slip
+    m = compute_metrics(result(t, s, events), MetricOptions(settling_time=0.5))
+    assert [e["t"] for e in m["slip_events"]] == [pytest.approx(t[3000] - 0.4 * TS)]
+    assert m["slip_events"][0]["travel_m"] == pytest.approx(0.25e-3)
+    assert m["slip_events"][0]["duration_s"] == pytest.approx(0.040 - 0.2 * TS, abs=1e-9)
+    assert [e["travel_m"] for e in m["micro_slip_events"]] == [pytest.approx(4e-6)]
+    assert [e["travel_m"] for e in m["settling_slip_events"]] == [pytest.approx(0.2e-3)]
+    assert m["slip_events_after_switch"] == [] and m["runaways"] == []
+    # the static error: 0 until the first slip, 0.2 mm, 0.204 mm, then 0.454 mm
+    y_err = np.abs(s["y"] - s["y_d"])[1500:]
+    assert m["mean_static_error_m"] == pytest.approx(y_err.mean())
+
+
+def test_a_slip_that_began_before_the_switch_and_went_on_counts_as_held():
+    t, s = experiment()
+    events = slip(s, t, 2000, 2100, 0.1e-3)
+    s["ctrl_mode"][2050:] = 1     # the switch came in the middle of the slip
+    m = compute_metrics(result(t, s, events))
+    assert len(m["slip_events_after_switch"]) == 1
+    assert m["runaways"] == []    # 50 um from y_stop: under the 0.3 mm of a runaway
+    s2 = experiment()[1]
+    events = slip(s2, t, 2000, 2100, 0.1e-3)
+    s2["ctrl_mode"][2101:] = 1    # after the stick: not held during the slip
+    assert compute_metrics(result(t, s2, events))["slip_events_after_switch"] == []
+
+
+def test_a_runaway_while_held_reports_when_it_left_and_how_far():
+    t, s = experiment()
+    s["ctrl_mode"][1500:] = 1
+    s["ctrl_mode"][2600:] = 0     # a switch back (eps_back) inside the static phase
+    events = slip(s, t, 2000, 2500, 3e-3)
+    m = compute_metrics(result(t, s, events))
+    (run,) = m["runaways"]
+    # y_stop = y at the hold's first sample; 0.3 mm is crossed after a tenth of the slip
+    first = 2000 + int(np.floor(0.1 * 500)) + 1
+    assert run["t"] == pytest.approx(t[first])
+    assert run["travel_m"] == pytest.approx(3e-3)
+    assert len(m["slip_events_after_switch"]) == 1
+    # a hold during a move is not a static phase's: no runaway
+    t, s = experiment()
+    s["ctrl_mode"][:500] = 1
+    s["y"][:500] += np.linspace(0, 1e-3, 500)
+    assert compute_metrics(result(t, s))["runaways"] == []
+
+
+def test_errors_on_the_measured_and_the_true_position():
+    t, s = experiment()
+    # a sensor that reads 0.125 mm high, and a controller that zeroes what it reads
+    s["y"] = s["y_d"] - 0.125e-3
+    s["y"][200] += 1e-3               # one sample of dynamic error
+    s["y_meas"] = s["y"] + 0.125e-3
+    m = compute_metrics(result(t, s))
+    assert m["mean_static_error_m"] == pytest.approx(0.125e-3)
+    assert m["mean_static_error_measured_m"] == pytest.approx(0.0, abs=1e-15)
+    assert m["max_dynamic_error_m"] == pytest.approx(0.875e-3)
+    assert m["max_dynamic_error_measured_m"] == pytest.approx(1e-3)
+
+
+def test_drift_and_slope_of_a_pressure_ramp():
+    t, s = experiment()
+    s["p_P"] = 5e5 + 2000.0 * t                          # 2 kPa/s
+    s["p_N"] = 5e5 + 300.0 * np.sin(2 * np.pi * 10 * t)  # 10 Hz, averaged out
+    m = compute_metrics(result(t, s), MetricOptions(smoothing=0.1))
+    assert m["pressure_slope_pa_per_s"] == pytest.approx(2000.0, rel=1e-9)
+    # total variation of the smoothed ramp: 2500 samples after settling, 100 a window,
+    # 2400 steps of 2 Pa, over t[3999] - t[1500] = 2.499 s
+    assert m["pressure_drift_pa_per_s"] == pytest.approx(2400 * 2.0 / 2.499, rel=1e-9)
+    assert m["static_phases"][0]["p_N_drift_pa_per_s"] < 1.0
