@@ -13,8 +13,6 @@ import time
 
 import pneumadrive as pn
 from pneumadrive.campaign import sweep
-from pneumadrive.campaign.runner import _identified, _rest
-from pneumadrive.scenario import build_controller
 
 
 def main() -> None:
@@ -41,20 +39,73 @@ def main() -> None:
               f"{args.runs * scn.trajectory.end / walls[workers]:.0f}x real time in aggregate; "
               f"resident memory {before:.0f} -> {rss_mb():.0f} MB")
     print(f"speed-up 1 -> 2 workers: {walls[1] / walls[2]:.2f}x")
-    # where a run's time goes, in this process: the compiled loop alone
-    model = _identified(scn.bench, scn.identification.u_step, scn.identification.pressures)
-    p_p, p_n = _rest(scn.bench)
-    ctrl = build_controller(scn, model)
-    init = pn.InitialState(pressure_p=p_p, pressure_n=p_n)
-    t0 = time.perf_counter()
-    for seed in range(20):
-        pn.simulate(scn.bench, ctrl, trajectory=scn.trajectory, substeps=scn.substeps,
-                    initial=init, sensors=scn.sensors.with_seed(seed))
-    sim = (time.perf_counter() - t0) / 20
-    print(f"simulate alone {1e3 * sim:.1f} ms a run: outside it {1e3 * (walls[1] / args.runs - sim):.1f}"
-          " ms a run (metrics, scenario changes, the table)")
+    # where a run's time goes, in this process: the same runs, one worker, with the
+    # compiled loop's calls timed apart (the rest is the per-run overhead)
+    overhead(scn, runs=min(args.runs, 100))
     print(f"peak memory: this process {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f}"
           f" MB, the largest worker {resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024:.0f} MB")
+
+
+def overhead(scn, runs: int) -> None:
+    """Median per-run time of a campaign's runs in one process, the compiled loop's
+    share, and where the rest goes (noise draws, reference, metrics)."""
+    import json
+    import statistics
+    import sys
+
+    from pneumadrive.campaign.runner import Task, run_chunk
+
+    simulate_module = sys.modules["pneumadrive.simulate"]
+    metrics_module = sys.modules["pneumadrive.metrics"]
+    timed = {"kernel": [], "noise": [], "reference": [], "metrics": []}
+
+    def timer(key, fn):
+        def wrapped(*a, **k):
+            t0 = time.perf_counter()
+            out = fn(*a, **k)
+            timed[key].append(time.perf_counter() - t0)
+            return out
+        return wrapped
+
+    class Timed:
+        def __init__(self, module):
+            self.module = module
+            self.run_closed_loop = timer("kernel", module.run_closed_loop)
+
+        def __getattr__(self, name):
+            return getattr(self.module, name)
+
+    loop_module = simulate_module.loop_module
+    saved = (simulate_module.loop_module, simulate_module.noise_table,
+             metrics_module.compute_metrics)
+    simulate_module.loop_module = lambda *a: Timed(loop_module(*a))
+    simulate_module.noise_table = timer("noise", simulate_module.noise_table)
+    from pneumadrive.campaign import runner
+
+    runner_metrics = timer("metrics", metrics_module.compute_metrics)
+    reference = simulate_module._reference
+    simulate_module._reference = timer("reference", reference)
+    data = json.dumps(scn.to_dict())
+    walls = []
+    try:
+        metrics_module.compute_metrics = runner_metrics
+        for rep in range(3):
+            for v in timed.values():
+                v.clear()
+            tasks = [Task(i, 10_000 + rep * runs + i, ()) for i in range(runs)]
+            t0 = time.perf_counter()
+            run_chunk(data, tasks)
+            walls.append((time.perf_counter() - t0) / runs)
+            med = {k: statistics.median(v) for k, v in timed.items()}
+            print(f"  pass {rep}: {1e3 * walls[-1]:.2f} ms a run, compiled loop "
+                  f"{1e3 * med['kernel']:.2f} ms, outside it {1e3 * (walls[-1] - med['kernel']):.2f}"
+                  f" ms (noise draws {1e3 * med['noise']:.2f}, reference "
+                  f"{1e3 * med['reference']:.2f}, metrics {1e3 * med['metrics']:.2f}, the rest "
+                  f"{1e3 * (walls[-1] - sum(med.values())):.2f})")
+    finally:
+        (simulate_module.loop_module, simulate_module.noise_table,
+         metrics_module.compute_metrics) = saved
+        simulate_module._reference = reference
 
 
 if __name__ == "__main__":

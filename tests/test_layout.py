@@ -130,3 +130,20 @@ def test_sensor_and_supervisor_records_are_declared(bench):
     paper = plugins.get("supervisor", "paper")
     assert supervisor_record(paper).names == ("k_p", "k_n", "eps1", "eps2", "eps_back")
     assert SUPERVISOR_MEMORY.dtype["mode"] == np.int64
+
+
+def test_a_table_records_each_signal_as_a_contiguous_row():
+    from pneumadrive.layout import Table
+
+    table = Table("demo", (Slot("a", "m"), Slot("b", "V")))
+    assert table.index.a == 0 and table.index.b == 1
+    data = table.empty(5)
+    data[table.index.b] = np.arange(5.0)
+    cols = table.columns(data)
+    assert cols["b"].flags.c_contiguous and np.shares_memory(cols["b"], data)
+    assert list(cols["b"]) == [0.0, 1.0, 2.0, 3.0, 4.0]
+    with pytest.raises(TypeError, match="demo"):
+        table.columns(data.T)
+    with pytest.raises(ValueError, match="scalar floats"):
+        Table("bad", (Slot("n", kind="i8"),))
+    assert [n for n in SIGNALS.names] == list(SIGNALS.index._fields)

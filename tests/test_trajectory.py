@@ -49,3 +49,19 @@ def test_from_dict_with_units_and_errors():
         Trajectory.from_dict({**data, "speed": 1}, half_stroke=0.25)
     with pytest.raises(pd.ParameterError, match=r"moves\[0\]: expected exactly the keys"):
         Trajectory.from_dict({**data, "moves": [{"start": 1}]}, half_stroke=0.25)
+
+
+def test_times_in_any_order_and_on_the_boundaries_give_each_time_its_value():
+    """evaluate bisects sorted times; shuffled times, the moves' own boundaries and
+    scalars give the value of each time alone (the polynomial of the move it is in)."""
+    traj = paper_like()
+    rng = np.random.default_rng(1)
+    t = np.concatenate([rng.uniform(-1, 41, 500), [0, 1, 3, 12, 14, 24, 26, 40, 2.0]])
+    rng.shuffle(t)
+    table = traj.evaluate(t)
+    alone = np.array([traj.evaluate(float(x)) for x in t]).T
+    np.testing.assert_array_equal(table, alone)
+    tau = (2.0 - 1) / 2
+    assert table[0][t == 2.0][0] == 0.125 * tau**4 * (35 - 84 * tau + 70 * tau**2 - 20 * tau**3)
+    assert table[0][t == 3.0][0] == 0.125 and table[1][t == 1.0][0] == 0.0
+    assert traj.evaluate(np.zeros((2, 3))).shape == (4, 2, 3)

@@ -59,11 +59,21 @@ def _folder() -> Path:
     return base
 
 
+_SEEN: set[tuple[str, str]] = set()
+
+
 def is_cached(module, function: str) -> bool:
     """Whether numba's disk cache holds ``function`` of a generated module (if not, its
-    first call compiles it: seconds)."""
+    first call compiles it: seconds). A yes is remembered for the process (a cache entry
+    is not removed under a running process; the search costs 0.5 ms)."""
+    key = (module.__name__, function)
+    if key in _SEEN:
+        return True
     base = Path(numba.config.CACHE_DIR or "")
-    return base.is_dir() and any(base.glob(f"**/{module.__name__}.{function}-*.nbi"))
+    found = base.is_dir() and any(base.glob(f"**/{module.__name__}.{function}-*.nbi"))
+    if found:
+        _SEEN.add(key)
+    return found
 
 
 def load(kind: str, text: str, plugins: list[PlugIn]):

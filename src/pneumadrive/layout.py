@@ -10,6 +10,10 @@ code needs of it is derived from that declaration:
   is an attribute error at compile time, not a silent wrong number. Integer and boolean
   slots are typed as such (no float flags). :meth:`Record.pack` refuses a missing or an
   unknown slot.
+- :class:`Table`: the recorded signals, one row of floats a signal and one column a
+  sample, written by the kernels as ``out[SIG.y, k]`` (``SIG = table.index``, a named
+  tuple of row numbers that numba folds into constants): each signal is then a
+  contiguous row, handed to the Result without a copy or a transpose.
 - :class:`TupleLayout`: the plant's continuous state, which travels through the kernels
   as a tuple of floats (numba keeps it in registers). Its index constants and its names
   (the state dict of a :class:`~pneumadrive.errors.SimulationError`) come from the
@@ -18,6 +22,7 @@ code needs of it is derived from that declaration:
 
 from __future__ import annotations
 
+from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
@@ -98,6 +103,41 @@ def cell(rec: np.void) -> np.ndarray:
     if not (isinstance(base, np.ndarray) and base.shape == (1,) and base.dtype == rec.dtype):
         raise TypeError("cell: the record was not made by Record.zeros, pack or copy")
     return base
+
+
+class Table:
+    """Signals recorded sample by sample: a float array of shape (signals, samples)."""
+
+    def __init__(self, name: str, slots: tuple[Slot, ...]):
+        names = [s.name for s in slots]
+        if len(set(names)) != len(names):
+            raise ValueError(f"{name}: a slot name is declared twice")
+        if any(s.kind != "f8" or s.shape for s in slots):
+            raise ValueError(f"{name}: a table records scalar floats only")
+        self.name = name
+        self.slots = tuple(slots)
+        # a named tuple of row numbers: kernels write out[index.y, k]
+        self.index = namedtuple("_".join(name.split()) + "_rows", names)(*range(len(names)))
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.slots)
+
+    @property
+    def units(self) -> dict[str, str]:
+        return {s.name: s.unit for s in self.slots}
+
+    def empty(self, samples: int) -> np.ndarray:
+        return np.empty((len(self.slots), samples))
+
+    def columns(self, table: np.ndarray) -> dict[str, np.ndarray]:
+        """Each signal of a recorded table, a contiguous row (a view, no copy)."""
+        if table.ndim != 2 or table.shape[0] != len(self.slots) or not table.flags.c_contiguous:
+            raise TypeError(f"{self.name}: expected a C-contiguous ({len(self.slots)}, n) table")
+        return dict(zip(self.names, table))
+
+    def __repr__(self) -> str:
+        return f"Table({self.name!r}, {', '.join(self.names)})"
 
 
 class TupleLayout:

@@ -15,6 +15,7 @@ import logging
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -23,7 +24,7 @@ from .errors import ParameterError, SimulationError
 from .loop.build import loop_module, plant_module
 from .codegen import is_cached
 from .layout import cell
-from .loop.signals import CONTROL_SIGNALS, SIGNALS, columns
+from .loop.signals import CONTROL_SIGNALS, SIGNALS
 from .params import Bench
 from .plant.drive import pack, plant_plugins
 from .plant.equilibrium import rest_pressures
@@ -221,7 +222,7 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
             raise ParameterError("trajectory: only used with a controller (inputs has no step())")
         cmds = _commands_array(inputs, duration, sample_time)
         x, D, P, T, plant = initial_vector(bench, initial)
-        out = SIGNALS.array(cmds.shape[0] + 1)
+        out = SIGNALS.empty(cmds.shape[0] + 1)
         S = pack_sensors(SensorChain.ideal_sensors(), bench.cylinder.stroke, sample_time, substeps)
         status, k = plant.run_open_loop(P, T, S, SENSOR_MEMORY.zeros(), x, D, cmds,
                                         float(sample_time), substeps, out, ev_t, ev_kind,
@@ -237,7 +238,7 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
         n = int(round(end / sample_time))
         if n < 1:
             raise ParameterError(f"duration = {end:g} s: shorter than one sample")
-        ref = np.ascontiguousarray(trajectory.evaluate(np.arange(n + 1) * sample_time))
+        ref = _reference(trajectory, n, float(sample_time))
         chain = sensors or SensorChain.ideal_sensors()
         if not isinstance(chain, SensorChain):
             raise ParameterError(f"sensors: expected a SensorChain, got {type(chain).__name__}")
@@ -246,8 +247,8 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
         noise = noise_table(chain, n + 1)
         info["sensors"] = "ideal" if chain.ideal else f"bench (seed {chain.seed})"
         x, D, P, T, plant = initial_vector(bench, initial, position=float(ref[0, 0]))
-        out = SIGNALS.array(n + 1)
-        ctl = CONTROL_SIGNALS.array(n + 1)
+        out = SIGNALS.empty(n + 1)
+        ctl = CONTROL_SIGNALS.empty(n + 1)
         spec = inputs.compiled() if hasattr(inputs, "compiled") else None
         if spec is not None and spec.sample_time is not None:
             # laws with integrators are discretised for one sample time
@@ -282,6 +283,13 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
                    internal_state=bool(friction.extra.get("internal_state")))
 
 
+@lru_cache(maxsize=4)
+def _reference(trajectory: Trajectory, n: int, sample_time: float) -> np.ndarray:
+    """(y_d, v_d, a_d, j_d) at k Ts, k = 0..n: the loops only read it, so a campaign's
+    runs on one trajectory share it (a Trajectory is frozen, hence a key)."""
+    return np.ascontiguousarray(trajectory.evaluate(np.arange(n + 1) * sample_time))
+
+
 def _generic_loop(controller, plant, P, T, x, D, S, SM, noise, ref, sample_time, substeps, out,
                   ctl, ev_t, ev_kind, ev_count):
     """The closed loop in Python around the compiled plant, for any controller."""
@@ -289,8 +297,6 @@ def _generic_loop(controller, plant, P, T, x, D, S, SM, noise, ref, sample_time,
     monitor = getattr(controller, "monitor", None)
     u_p = u_n = 0.0
     Pc, Dc, Sc, SMc = cell(P), cell(D), cell(S), cell(SM)
-    # the control signals as rows of floats (CONTROL_SIGNALS is all float64, in order)
-    rows = ctl.view(np.float64).reshape(ctl.shape[0], len(CONTROL_SIGNALS.names))
     refs = ref.T.tolist()
     for k in range(n + 1):
         m = Measurement(*plant.plant_measure(Pc, x, Dc, Sc, SMc, noise, k))
@@ -302,10 +308,11 @@ def _generic_loop(controller, plant, P, T, x, D, S, SM, noise, ref, sample_time,
         if not (math.isfinite(u_p) and math.isfinite(u_n)):
             raise SimulationError("the controller returned a non-finite command",
                                   time=k * sample_time, state=STATE.as_dict(x))
-        row = rows[k]
-        row[:3] = ref[:3, k]
-        row[3:6] = monitor() if monitor else (0.0, 0.0, 0.0)
-        row[6:] = m
+        # CONTROL_SIGNALS: the reference, the supervisor's (mode, p_P_d, p_N_d), then
+        # the measurement, in declaration order
+        ctl[:3, k] = ref[:3, k]
+        ctl[3:6, k] = monitor() if monitor else (0.0, 0.0, 0.0)
+        ctl[6:, k] = m
         if k == n:
             break
         status = plant.plant_sample(Pc, T, Sc, SMc, x, Dc, k, u_p, u_n, sample_time, substeps,
@@ -318,12 +325,12 @@ def _generic_loop(controller, plant, P, T, x, D, S, SM, noise, ref, sample_time,
 
 def _result(out, ctl, ev_t, ev_kind, sample_time, info, *, internal_state: bool) -> Result:
     """The Result: one contiguous array per declared signal, with its unit."""
-    t = np.arange(out.shape[0]) * sample_time
-    plant = columns(out, SIGNALS)
+    t = np.arange(out.shape[1]) * sample_time
+    plant = SIGNALS.columns(out)
     signals = {name: col for name, col in plant.items() if internal_state or name != "z"}
     units = {name: SIGNALS.units[name] for name in signals}
     if ctl is not None:
-        signals.update(columns(ctl, CONTROL_SIGNALS))
+        signals.update(CONTROL_SIGNALS.columns(ctl))
         units.update(CONTROL_SIGNALS.units)
     events = [Event(float(tt), EVENT_NAMES[int(kk)]) for tt, kk in zip(ev_t, ev_kind)]
     return Result(t=t, signals=signals, units=units, events=events, sample_time=sample_time,

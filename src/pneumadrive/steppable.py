@@ -92,7 +92,7 @@ class Drive:
         start_velocity_stage(self._S, self._SM, x[Y], x[V])
         self._cells = (cell(P), cell(D), cell(self._S), cell(self._SM))
         n = (self.samples or 4096) + 1
-        self._out = SIGNALS.array(n)
+        self._out = SIGNALS.empty(n)
         self._meas = np.empty((n, len(MEASURED)))
         self._ev_count = np.zeros(1, dtype=np.int64)
         self._rng = np.random.Generator(np.random.PCG64(self.sensors.seed))
@@ -135,11 +135,11 @@ class Drive:
         return self._rng.standard_normal((4, n))
 
     def _grow(self, n: int) -> None:
-        if n <= self._out.shape[0]:
+        if n <= self._out.shape[1]:
             return
-        size = max(n, 2 * self._out.shape[0])
-        out = SIGNALS.array(size)
-        out[:self._out.shape[0]] = self._out
+        size = max(n, 2 * self._out.shape[1])
+        out = SIGNALS.empty(size)
+        out[:, :self._out.shape[1]] = self._out
         meas = np.empty((size, len(MEASURED)))
         meas[:self._meas.shape[0]] = self._meas
         extra = self._draw(size - self._noise.shape[1])
@@ -238,12 +238,10 @@ class Drive:
         """The Result of the samples so far (the true signals and the measured ones); the
         last sample records the last command applied (simulate's, the command computed
         there)."""
-        from .loop.signals import columns
-
         n = self.k
-        out = self._out[:n + 1].copy()
+        out = self._out[:, :n + 1].copy()  # C-contiguous; the buffer stays as it is
         self._plant.plant_record(self._P, self._x, self._D, n, self._u[0], self._u[1], out)
-        signals = {k: v for k, v in columns(out, SIGNALS).items() if k != "z"}
+        signals = {k: v for k, v in SIGNALS.columns(out).items() if k != "z"}
         units = {k: SIGNALS.units[k] for k in signals}
         for i, name in enumerate(MEASURED):
             signals[name] = self._meas[:n + 1, i].copy()

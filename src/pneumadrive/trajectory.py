@@ -75,24 +75,39 @@ class Trajectory:
                                  f"[{-self.half_stroke:g}, {self.half_stroke:g}] m")
 
     def evaluate(self, t) -> np.ndarray:
-        """(y_d, v_d, a_d, j_d) at times t [s]: an array of shape (4,) + t.shape."""
+        """(y_d, v_d, a_d, j_d) at times t [s]: an array of shape (4,) + t.shape.
+
+        Linear in the number of times plus the number of moves: each move fills only the
+        times inside it, found by bisection on the sorted times."""
         shape = np.shape(t)
         t = np.asarray(t, float).ravel()
+        order = None
+        if t.size > 1 and not np.all(t[1:] >= t[:-1]):
+            order = np.argsort(t, kind="stable")
+            t = t[order]
         out = np.zeros((4, t.size))
         out[0] = self.start_position
         y0 = self.start_position
         for m in self.moves:
             d = m.target - y0
-            out[0][t >= m.start + m.duration] = m.target
-            inside = (t > m.start) & (t < m.start + m.duration)
-            tau = (t[inside] - m.start) / m.duration
-            out[0][inside] = y0 + d * tau**4 * (35 - 84 * tau + 70 * tau**2 - 20 * tau**3)
-            out[1][inside] = d / m.duration * tau**3 * (140 - 420 * tau + 420 * tau**2 - 140 * tau**3)
-            out[2][inside] = d / m.duration**2 * tau**2 * (420 - 1680 * tau + 2100 * tau**2
-                                                           - 840 * tau**3)
-            out[3][inside] = d / m.duration**3 * tau * (840 - 5040 * tau + 8400 * tau**2
-                                                        - 4200 * tau**3)
+            end = m.start + m.duration
+            # inside: m.start < t < end; after: t >= end
+            i0 = np.searchsorted(t, m.start, side="right")
+            i1 = np.searchsorted(t, end, side="left")
+            out[0][i1:] = m.target
+            tau = (t[i0:i1] - m.start) / m.duration
+            out[0][i0:i1] = y0 + d * tau**4 * (35 - 84 * tau + 70 * tau**2 - 20 * tau**3)
+            out[1][i0:i1] = d / m.duration * tau**3 * (140 - 420 * tau + 420 * tau**2
+                                                       - 140 * tau**3)
+            out[2][i0:i1] = d / m.duration**2 * tau**2 * (420 - 1680 * tau + 2100 * tau**2
+                                                          - 840 * tau**3)
+            out[3][i0:i1] = d / m.duration**3 * tau * (840 - 5040 * tau + 8400 * tau**2
+                                                       - 4200 * tau**3)
             y0 = m.target
+        if order is not None:
+            back = np.empty_like(out)
+            back[:, order] = out
+            out = back
         return out.reshape((4,) + shape)
 
     def static_phases(self) -> list[tuple[float, float, float]]:

@@ -7,6 +7,7 @@ control modules; numba caches that module.
 # <plug-ins>
 # </plug-ins>
 from pneumadrive._compile import kernel
+from pneumadrive.loop.signals import CTL
 from pneumadrive.plant.state import OK, Y, V
 from pneumadrive.sensing.sensors import start_velocity_stage
 
@@ -14,18 +15,17 @@ from pneumadrive.sensing.sensors import start_velocity_stage
 @kernel(inline=True)
 def record_control(ctl, k, ref, H, y, v, a, p_p, p_n):
     """Record the reference, the supervisor and the measurement at sample k."""
-    r = ctl[k]
-    r.y_d = ref[0, k]
-    r.v_d = ref[1, k]
-    r.a_d = ref[2, k]
-    r.ctrl_mode = H.mode
-    r.p_P_d = H.p_p_d
-    r.p_N_d = H.p_n_d
-    r.y_meas = y
-    r.v_meas = v
-    r.a_meas = a
-    r.p_P_meas = p_p
-    r.p_N_meas = p_n
+    ctl[CTL.y_d, k] = ref[0, k]
+    ctl[CTL.v_d, k] = ref[1, k]
+    ctl[CTL.a_d, k] = ref[2, k]
+    ctl[CTL.ctrl_mode, k] = H.mode
+    ctl[CTL.p_P_d, k] = H.p_p_d
+    ctl[CTL.p_N_d, k] = H.p_n_d
+    ctl[CTL.y_meas, k] = y
+    ctl[CTL.v_meas, k] = v
+    ctl[CTL.a_meas, k] = a
+    ctl[CTL.p_P_meas, k] = p_p
+    ctl[CTL.p_N_meas, k] = p_n
 
 
 @kernel

@@ -15,7 +15,7 @@ as accurate as the scheme; the step then goes on from the event to the step's en
 
 Arguments: P the plant's record, T its flow table, D its discrete state (friction mode,
 end-stop contact), S and SM the sensor chain's record and memory, out the recorded
-signals (a record a sample), ev_t / ev_kind / ev_count the event buffer.
+signals (SIGNALS: a row a signal, a column a sample), ev_t / ev_kind / ev_count the event buffer.
 """
 # <plug-ins>
 # </plug-ins>
@@ -24,6 +24,7 @@ signals (a record a sample), ev_t / ev_kind / ev_count the event buffer.
 import numpy as np
 
 from pneumadrive._compile import kernel
+from pneumadrive.loop.signals import SIG
 from pneumadrive.plant.chamber import chamber_temperatures, chamber_volumes
 from pneumadrive.plant.events import ILLINOIS_STEPS, MAX_STEPS, START_HALVINGS
 from pneumadrive.plant.mechanics import applied_force
@@ -164,22 +165,21 @@ def acceleration(x, D, P):
 def record(out, k, x, D, acc, u_p, u_n, P):
     """Record the plant at sample k (SIGNALS)."""
     t_p, t_n = chamber_temperatures(x, P)
-    r = out[k]
-    r.y = x[Y]
-    r.v = x[V]
-    r.a = acc
-    r.p_P = x[PP]
-    r.p_N = x[PN]
-    r.T_P = t_p
-    r.T_N = t_n
-    r.x_P = x[XP]
-    r.x_N = x[XN]
-    r.u_P = u_p
-    r.u_N = u_n
-    r.F_a = applied_force(x, P)
-    r.F_f = mech_friction(x, D.mode, P)
-    r.mode = D.mode
-    r.z = x[Z]
+    out[SIG.y, k] = x[Y]
+    out[SIG.v, k] = x[V]
+    out[SIG.a, k] = acc
+    out[SIG.p_P, k] = x[PP]
+    out[SIG.p_N, k] = x[PN]
+    out[SIG.T_P, k] = t_p
+    out[SIG.T_N, k] = t_n
+    out[SIG.x_P, k] = x[XP]
+    out[SIG.x_N, k] = x[XN]
+    out[SIG.u_P, k] = u_p
+    out[SIG.u_N, k] = u_n
+    out[SIG.F_a, k] = applied_force(x, P)
+    out[SIG.F_f, k] = mech_friction(x, D.mode, P)
+    out[SIG.mode, k] = D.mode
+    out[SIG.z, k] = x[Z]
 
 
 @kernel(inline=True)

@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-import numpy as np
+from ..layout import Slot, Table
 
-from .._compile import kernel
-from ..layout import Record, Slot
-
-SIGNALS = Record("signals", (
+SIGNALS = Table("signals", (
     Slot("y", "m", "carriage position"),
     Slot("v", "m/s", "carriage velocity"),
     Slot("a", "m/s^2", "carriage acceleration (exactly 0 while stuck)"),
@@ -26,7 +23,7 @@ SIGNALS = Record("signals", (
 ))
 
 # closed loop: the reference and the controller's own signals
-CONTROL_SIGNALS = Record("control signals", (
+CONTROL_SIGNALS = Table("control signals", (
     Slot("y_d", "m", "desired position"),
     Slot("v_d", "m/s", "desired velocity"),
     Slot("a_d", "m/s^2", "desired acceleration"),
@@ -41,21 +38,6 @@ CONTROL_SIGNALS = Record("control signals", (
 ))
 
 
-@kernel
-def _columns(rows):
-    out = np.empty((rows.shape[1], rows.shape[0]))
-    for k in range(rows.shape[0]):
-        for i in range(rows.shape[1]):
-            out[i, k] = rows[k, i]
-    return out
-
-
-def columns(records: np.ndarray, record: Record) -> dict[str, np.ndarray]:
-    """The recorded samples (an array of records, all float64 slots) as one contiguous
-    array per signal, in one pass (ten times faster than copying field by field)."""
-    names = record.names
-    if records.dtype.itemsize != 8 * len(names) or any(
-            records.dtype[n] != np.float64 for n in names):
-        raise TypeError(f"{record.name}: columns() needs float64 slots only, unpadded")
-    table = _columns(records.view(np.float64).reshape(records.shape[0], len(names)))
-    return dict(zip(names, table))
+# the row numbers the kernels write: out[SIG.y, k], ctl[CTL.y_d, k]
+SIG = SIGNALS.index
+CTL = CONTROL_SIGNALS.index
