@@ -93,6 +93,11 @@ class Record:
         return f"Record({self.name!r}, {', '.join(self.names)})"
 
 
+def fresh(rec: np.void) -> np.void:
+    """A fresh, writable copy of a record (of any Record), backed by its own cell."""
+    return np.array([rec], dtype=rec.dtype)[0]
+
+
 def cell(rec: np.void) -> np.ndarray:
     """The one-element array that holds a record made by :class:`Record`.
 

@@ -26,7 +26,8 @@ from typing import Any, ClassVar
 
 from .control.laws import POSITION_LAWS, LawGains, PositionGains
 from .control.model import ControlModel, IdentificationGrid, identify
-from .control.supervisors import SwitchingParams, SwitchingSupervisor
+from .control.supervisors import (RobustParams, RobustSwitching, SwitchingParams,
+                                  SwitchingSupervisor)
 from .errors import ParameterError
 from .metrics import MetricOptions, compute_metrics
 from .params import Bench, _q, _Section, default_bench
@@ -36,7 +37,9 @@ from .simulate import DEFAULT_SAMPLE_TIME, DEFAULT_SUBSTEPS, InitialState, simul
 from .trajectory import Trajectory
 from .units import format_quantity, parse_quantity
 
-LAWS = ("position", "switching")
+LAWS = ("position", "switching", "robust")
+# the supervised laws: their supervisor class (its params_class gives the table's keys)
+_SUPERVISED = {"switching": SwitchingSupervisor, "robust": RobustSwitching}
 _NAME = re.compile(r"[A-Za-z0-9._-]{1,100}")
 CHAINS = ("bench", "ideal")
 _TOP = ("name", "title", "description", "bench", "controller", "trajectory", "simulation",
@@ -64,19 +67,21 @@ def _law_keys(name: str) -> dict[str, str]:
     return keys
 
 
-_SWITCHING_KEYS = tuple(f.name for f in fields(SwitchingParams))
+_KEYS = {law: tuple(f.name for f in fields(cls.params_class)) for law, cls in _SUPERVISED.items()}
+_SWITCHING_KEYS = tuple(dict.fromkeys(k for keys in _KEYS.values() for k in keys))
 _BENCH_SECTIONS = tuple(f.name for f in fields(Bench) if f.name != "base_dir")
 
 
 @dataclass(frozen=True)
 class ControllerSpec:
     """The ``[controller]`` table, typed: the law, the position law and its gains, and
-    the switching supervisor's parameters (``law = "switching"`` only)."""
+    the supervisor's parameters (``law = "switching"``: the paper's, SwitchingParams;
+    ``law = "robust"``: RobustParams)."""
 
     law: str = "position"
     position_law: str = "linearising"
     gains: LawGains = field(default_factory=PositionGains)
-    switching: SwitchingParams | None = None
+    switching: SwitchingParams | RobustParams | None = None
 
     def __post_init__(self) -> None:
         if self.law not in LAWS:
@@ -88,10 +93,16 @@ class ControllerSpec:
         if not isinstance(self.gains, gains_cls):
             raise ParameterError(f"controller gains: expected {gains_cls.__name__} for "
                                  f"position_law = {self.position_law!r}")
-        if self.law == "switching" and self.switching is None:
-            object.__setattr__(self, "switching", SwitchingParams())
+        if self.law in _SUPERVISED:
+            params_class = _SUPERVISED[self.law].params_class
+            if self.switching is None:
+                object.__setattr__(self, "switching", params_class())
+            elif not isinstance(self.switching, params_class):
+                raise ParameterError(f"controller: law = {self.law!r} takes "
+                                     f"{params_class.__name__}")
         if self.law == "position" and self.switching is not None:
-            raise ParameterError("controller: switching parameters need law = 'switching'")
+            raise ParameterError("controller: switching parameters need a supervised law "
+                                 f"({', '.join(_SUPERVISED)})")
 
     @classmethod
     def from_dict(cls, table: dict) -> "ControllerSpec":
@@ -108,8 +119,8 @@ class ControllerSpec:
         allowed = {"law", "position_law"} | set(keys)
         if name == "linearising":
             allowed.add("poles")
-        if law == "switching":
-            allowed |= set(_SWITCHING_KEYS)
+        if law in _SUPERVISED:
+            allowed |= set(_KEYS[law])
         every = {"poles"} | set(_SWITCHING_KEYS) | {k for n in POSITION_LAWS for k in _law_keys(n)}
         for key in sorted(table):
             if key in allowed:
@@ -128,9 +139,9 @@ class ControllerSpec:
         else:
             gains = gains_cls.from_dict({keys[k]: table[k] for k in keys if k in table})
         switching = None
-        if law == "switching":
-            switching = SwitchingParams.from_dict({k: table[k] for k in _SWITCHING_KEYS
-                                                   if k in table})
+        if law in _SUPERVISED:
+            switching = _SUPERVISED[law].params_class.from_dict(
+                {k: table[k] for k in _KEYS[law] if k in table})
         return cls(law=law, position_law=name, gains=gains, switching=switching)
 
     def to_dict(self) -> dict:
@@ -147,11 +158,13 @@ class ControllerSpec:
         table = self.to_dict()
         if "position_law" in changes and changes["position_law"] != self.position_law:
             table = {k: v for k, v in table.items() if k in ("law",) + _SWITCHING_KEYS}
-        if changes.get("law") == "position":
-            table = {k: v for k, v in table.items() if k not in _SWITCHING_KEYS}
+        if "law" in changes and changes["law"] != self.law:
+            keep = _KEYS.get(changes["law"], ())
+            table = {k: v for k, v in table.items() if k not in _SWITCHING_KEYS or k in keep}
         if "poles" in changes:
             table = {k: v for k, v in table.items() if k not in ("k_y", "k_v", "k_a")}
-        if "eps1" in changes and "eps_back" not in changes and self.switching is not None \
+        if "eps1" in changes and "eps_back" not in changes \
+                and isinstance(self.switching, SwitchingParams) \
                 and self.switching.eps_back == 10.0 * self.switching.eps1:
             table.pop("eps_back", None)  # eps_back stays at its default, 10 eps1
         table.update(changes)
@@ -163,8 +176,11 @@ class ControllerSpec:
                                                     sample_time=sample_time)
         if self.law == "position":
             return position
-        return SwitchingSupervisor(position, **{f.name: getattr(self.switching, f.name)
-                                                for f in fields(SwitchingParams)})
+        cls = _SUPERVISED[self.law]
+        params = {f.name: getattr(self.switching, f.name) for f in fields(cls.params_class)}
+        if cls is RobustSwitching:
+            params["sample_time"] = sample_time
+        return cls(position, **params)
 
 
 # --- the other tables -----------------------------------------------------------------

@@ -19,7 +19,7 @@ def control_step(M, G, L, K, H, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d):
     constants and memory (mode, pressure references), updated in place. The law is not
     called while the pressures are held, so its integrators freeze.
     """
-    supervisor_decide(K, H, y, v, p_p, p_n, y_d, v_d)
+    supervisor_decide(M, K, H, y, v, p_p, p_n, y_d, v_d)
     if H.mode == MODE_PRESSURE:
         return pressure_command(M, K, y, v, p_p, p_n, H.p_p_d, H.p_n_d)
     u = law_command(M, G, L, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d)

@@ -92,6 +92,20 @@ def supervisor_record(plugin) -> Record:
     return Record(f"supervisor[{plugin.name}]", PRESSURE_GAINS + plugin.slots)
 
 
+def supervisor_memory(plugin) -> Record:
+    """The memory of a supervisor plug-in: SUPERVISOR_MEMORY (recorded), then its own."""
+    if not plugin.memory:
+        return SUPERVISOR_MEMORY
+    return Record(f"supervisor memory[{plugin.name}]", SUPERVISOR_MEMORY.slots + plugin.memory)
+
+
+def start_memory(plugin, mode: int, p_p_d: float = 0.0, p_n_d: float = 0.0) -> np.void:
+    """A supervisor's fresh memory: its mode and pressure references, the rest zero."""
+    H = supervisor_memory(plugin).zeros()
+    H["mode"], H["p_p_d"], H["p_n_d"] = mode, p_p_d, p_n_d
+    return H
+
+
 def pack_model(bench: Bench, model: ControlModel) -> np.void:
     """The controller's knowledge of the bench: geometry, mass, air, and the flow model.
 

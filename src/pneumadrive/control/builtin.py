@@ -14,10 +14,9 @@ from typing import NamedTuple
 import numpy as np
 
 from ..codegen import fill, load, plugin_imports
-from ..layout import Record, cell
+from ..layout import Record, cell, fresh
 from ..plugins import PlugIn, get
-from .base import (MODE_POSITION, SUPERVISOR_MEMORY, Measurement, Reference, pack_model,
-                   supervisor_record)
+from .base import MODE_POSITION, Measurement, Reference, pack_model, start_memory, supervisor_record
 
 
 @cache
@@ -39,7 +38,7 @@ class CompiledControl(NamedTuple):
     gains: np.void        # the law's gains
     memory: np.void       # the law's memory
     constants: np.void    # the supervisor's constants
-    state: np.void        # SUPERVISOR_MEMORY
+    state: np.void        # the supervisor's memory (SUPERVISOR_MEMORY first)
     sample_time: float | None  # the sample time the law is discretised for, if any
 
 
@@ -68,7 +67,7 @@ class BuiltinController:
             record = supervisor_record(self._supervisor)
             constants = record.pack(**{n: 0.0 for n in record.names})
         self._K = constants
-        self._H0 = SUPERVISOR_MEMORY.pack(mode=mode, p_p_d=p_p_d, p_n_d=p_n_d)
+        self._H0 = start_memory(self._supervisor, mode, p_p_d, p_n_d)
         self._sample_time = sample_time
         self._kernel = None
         self.reset(None, None)
@@ -77,11 +76,11 @@ class BuiltinController:
         """(plug-ins, records with fresh memories) for the compiled loop."""
         return CompiledControl(self._law, self._supervisor, self._M, self._G,
                                self._memory.zeros(), self._K,
-                               SUPERVISOR_MEMORY.copy(self._H0), self._sample_time)
+                               fresh(self._H0), self._sample_time)
 
     def reset(self, measurement: Measurement | None, reference: Reference | None) -> None:
         self._L = self._memory.zeros()
-        self._H = SUPERVISOR_MEMORY.copy(self._H0)
+        self._H = fresh(self._H0)
         self._cells = tuple(cell(r) for r in (self._M, self._G, self._L, self._K, self._H))
 
     def step(self, t: float, m: Measurement, r: Reference) -> tuple[float, float]:
@@ -91,5 +90,5 @@ class BuiltinController:
                             r.j_d)
 
     def monitor(self) -> tuple[int, float, float]:
-        mode, p_p_d, p_n_d = self._H.item()
-        return int(mode), p_p_d, p_n_d
+        H = self._H
+        return int(H["mode"]), float(H["p_p_d"]), float(H["p_n_d"])

@@ -12,7 +12,7 @@ from ..laws.none import NONE, NoGains
 
 
 @kernel
-def hold_decide(K, H, y, v, p_p, p_n, y_d, v_d):
+def hold_decide(M, K, H, y, v, p_p, p_n, y_d, v_d):
     """Always hold the pressures at their references."""
     H.mode = MODE_PRESSURE
 

@@ -7,7 +7,7 @@ from ...plugins import PlugIn, register
 
 
 @kernel
-def no_decide(K, H, y, v, p_p, p_n, y_d, v_d):
+def no_decide(M, K, H, y, v, p_p, p_n, y_d, v_d):
     """Position control always: the mode stays as it started."""
 
 

@@ -23,17 +23,16 @@ from typing import ClassVar
 
 from ..._compile import kernel
 from ...errors import ParameterError
-from ...layout import Slot
+from ...layout import Slot, fresh
 from ...params import _q, _Section
 from ...plugins import PlugIn, register
-from ..base import (MODE_POSITION, MODE_PRESSURE, SUPERVISOR_MEMORY, pack_model,
-                    supervisor_record)
+from ..base import MODE_POSITION, MODE_PRESSURE, pack_model, start_memory, supervisor_record
 from ..builtin import BuiltinController
 from ..pressure import pressure_command
 
 
 @kernel
-def paper_decide(K, H, y, v, p_p, p_n, y_d, v_d):
+def paper_decide(M, K, H, y, v, p_p, p_n, y_d, v_d):
     """The switching rule; H (mode, held pressures) is updated in place."""
     if H.mode == MODE_POSITION:
         if v_d == 0.0 and abs(y - y_d) <= K.eps1 and abs(v) <= K.eps2:
@@ -86,21 +85,26 @@ class SwitchingSupervisor(BuiltinController):
     (generic path; then ``bench`` and ``model`` give the pressure law its model).
     Keyword arguments are :class:`SwitchingParams`: k_p, k_n [1/s], eps1 [m],
     eps2 [m/s], eps_back [m] (default 10 eps1).
+
+    A subclass names another supervisor plug-in and its parameters (``plugin``,
+    ``params_class``): the rest is the same.
     """
 
     name = "switching"
+    plugin = PAPER
+    params_class = SwitchingParams
 
     def __init__(self, position, *, bench=None, model=None, **params):
-        self.params = SwitchingParams(**params)
+        self.params = self.params_class(**params)
         self.position = position
-        K = self.params.record()
+        K = self._constants()
         if isinstance(position, BuiltinController):
             if position._supervisor.name != "none":
                 raise ParameterError("position: a law already under a supervisor")
             self._python = None
             super().__init__(position.bench, position.model, law=position._law,
-                             gains=position._G, supervisor=PAPER, constants=K,
-                             sample_time=position._sample_time)
+                             gains=position._G, supervisor=self.plugin, constants=K,
+                             sample_time=position._sample_time or self._own_sample_time())
             return
         if not (hasattr(position, "step") and hasattr(position, "reset")):
             raise ParameterError(f"position: expected a controller, got {type(position).__name__}")
@@ -109,12 +113,19 @@ class SwitchingSupervisor(BuiltinController):
                                  "built in (the pressure law uses the control model)")
         self._python = position
         self.bench, self.model = bench, model
-        self._supervisor = PAPER
+        self._supervisor = self.plugin
+        self._decide = self.plugin.kernel("supervisor_decide")
         self._M = pack_model(bench, model)
         self._K = K
-        self._H0 = SUPERVISOR_MEMORY.pack(mode=MODE_POSITION, p_p_d=0.0, p_n_d=0.0)
+        self._H0 = start_memory(self.plugin, MODE_POSITION)
         self._sample_time = None
         self.reset(None, None)
+
+    def _constants(self):
+        return self.params.record()
+
+    def _own_sample_time(self):
+        return None  # the paper's rule does not depend on the sample time
 
     def compiled(self):
         if self._python is not None:
@@ -125,14 +136,14 @@ class SwitchingSupervisor(BuiltinController):
         if getattr(self, "_python", None) is None:
             super().reset(measurement, reference)
             return
-        self._H = SUPERVISOR_MEMORY.copy(self._H0)
+        self._H = fresh(self._H0)
         if measurement is not None:
             self._python.reset(measurement, reference)
 
     def step(self, t, m, r):
         if self._python is None:
             return super().step(t, m, r)
-        paper_decide(self._K, self._H, m.y, m.v, m.p_P, m.p_N, r.y_d, r.v_d)
+        self._decide(self._M, self._K, self._H, m.y, m.v, m.p_P, m.p_N, r.y_d, r.v_d)
         if self._H["mode"] == MODE_PRESSURE:
             return pressure_command(self._M, self._K, m.y, m.v, m.p_P, m.p_N,
                                     float(self._H["p_p_d"]), float(self._H["p_n_d"]))

@@ -1,0 +1,130 @@
+"""The robust switching supervisor: its rule on constructed measurements (the still
+window, the held force moved into the assumed band with the pressure sum kept, the
+brake), the generic path equal to the compiled one, and the runs where the paper's
+supervisor runs away."""
+
+import numpy as np
+import pytest
+
+import pneumadrive as pn
+from pneumadrive.control.base import MODE_POSITION, MODE_PRESSURE, Measurement, Reference
+from pneumadrive.control.laws import PositionTracking
+from pneumadrive.control.model import identify
+from pneumadrive.control.supervisors import RobustSwitching
+from pneumadrive.errors import ParameterError
+from pneumadrive.scenario import load_scenario, run_scenario
+from pneumadrive.sensing.sensors import SensorChain
+
+
+@pytest.fixture(scope="module")
+def model(bench):
+    return identify(bench)[0]
+
+
+def supervisor(bench, model, **params):
+    return RobustSwitching(PositionTracking(bench, model), sample_time=1e-3, **params)
+
+
+def force(bench, p_p, p_n):
+    c = bench.cylinder
+    return c.area_p * p_p - c.area_n * p_n - bench.external_force
+
+
+def test_it_switches_only_after_the_still_window(bench, model):
+    ctrl = supervisor(bench, model, still_time=0.005)
+    ref = Reference(0.1, 0.0, 0.0, 0.0)
+    p_p, p_n = 5.0e5, 5.2e5
+    m = Measurement(0.1 + 1e-4, 0.0, 0.0, p_p, p_n)
+    ctrl.reset(m, ref)
+    modes = []
+    for k in range(8):
+        ctrl.step(k * 1e-3, m, ref)
+        modes.append(ctrl.monitor()[0])
+    # the test holds from sample 0: the fifth sample in a row switches
+    assert modes == [MODE_POSITION] * 4 + [MODE_PRESSURE] * 4
+    # a measured position that wanders more than still_travel restarts the window
+    ctrl = supervisor(bench, model, still_time=0.005, still_travel=10e-6)
+    ctrl.reset(m, ref)
+    for k in range(8):
+        y = 0.1 + 1e-4 + (15e-6 if k == 3 else 0.0)
+        ctrl.step(k * 1e-3, m._replace(y=y), ref)
+        modes.append(ctrl.monitor()[0])
+    assert modes[8:] == [MODE_POSITION] * 8  # 0-2, then 3, then 4-7: never 5 in a row
+
+
+@pytest.mark.parametrize("f0, moved", [(10.0, False), (-80.0, True), (110.0, True)])
+def test_the_held_force_lies_in_the_assumed_band_with_the_sum_kept(bench, model, f0, moved):
+    ctrl = supervisor(bench, model, still_time=0.001, hold_force=30.0)
+    ref = Reference(0.0, 0.0, 0.0, 0.0)
+    p_p = 5.0e5
+    # the pressure in N that gives F = f0 with p_P
+    p_n = (bench.cylinder.area_p * p_p - bench.external_force - f0) / bench.cylinder.area_n
+    m = Measurement(0.0, 0.0, 0.0, p_p, p_n)
+    ctrl.reset(m, ref)
+    ctrl.step(0.0, m, ref)
+    mode, p_p_d, p_n_d = ctrl.monitor()
+    assert mode == MODE_PRESSURE
+    f0, f1 = force(bench, p_p, p_n), force(bench, p_p_d, p_n_d)
+    c = bench.cylinder
+    if moved:
+        assert abs(f1) == pytest.approx(30.0, rel=1e-9) and np.sign(f1) == np.sign(f0)
+        # equal and opposite force shifts: S_P dp_P = -S_N dp_N
+        assert c.area_p * (p_p_d - p_p) == pytest.approx(-c.area_n * (p_n_d - p_n), rel=1e-9)
+    else:
+        assert force(bench, p_p, p_n) == pytest.approx(f0) and (p_p_d, p_n_d) == (p_p, p_n)
+
+
+def test_it_brakes_when_the_carriage_leaves_y_stop_while_held(bench, model):
+    ctrl = supervisor(bench, model, still_time=0.001, brake_travel=0.1e-3)
+    ref = Reference(0.0, 0.0, 0.0, 0.0)
+    m = Measurement(0.0, 0.0, 0.0, 5e5, 5.2e5)
+    ctrl.reset(m, ref)
+    ctrl.step(0.0, m, ref)
+    ctrl.step(1e-3, m._replace(y=0.09e-3), ref)
+    assert ctrl.monitor()[0] == MODE_PRESSURE
+    ctrl.step(2e-3, m._replace(y=0.11e-3), ref)
+    assert ctrl.monitor()[0] == MODE_POSITION
+
+
+def test_its_thresholds_are_checked(bench, model):
+    with pytest.raises(ParameterError, match="brake_travel"):
+        supervisor(bench, model, brake_travel=1e-5, still_travel=2e-5)
+    with pytest.raises(ParameterError, match="hold_force"):
+        supervisor(bench, model, hold_force=-1.0)
+
+
+def test_a_python_law_under_it_runs_as_the_compiled_one(bench, model):
+    class Wrapped:
+        def __init__(self):
+            self.law = PositionTracking(bench, model)
+
+        def reset(self, m, r):
+            self.law.reset(m, r)
+
+        def step(self, t, m, r):
+            return self.law.step(t, m, r)
+
+    traj = load_scenario("robust-switching").trajectory
+    traj = pn.Trajectory(traj.start_position, traj.moves[:1], 3.5, traj.max_speed,
+                         traj.half_stroke)
+    compiled = pn.simulate(bench, supervisor(bench, model), trajectory=traj)
+    generic = pn.simulate(bench, RobustSwitching(Wrapped(), bench=bench, model=model,
+                                                 sample_time=1e-3), trajectory=traj)
+    assert generic.info["path"] == "generic"
+    assert (compiled["ctrl_mode"] == 1).any()
+    for name in ("y", "p_P", "p_N", "ctrl_mode", "p_P_d"):
+        np.testing.assert_array_equal(compiled[name], generic[name])
+
+
+@pytest.mark.parametrize("change, seed", [({}, 2), ({}, 8),
+                                          ({"friction.stribeck_constant": 150}, None)])
+def test_where_the_papers_supervisor_runs_away_it_does_not(change, seed):
+    """paper-fig10's failing runs (seed 2, seed 8 of the bench chain; stribeck_constant
+    150 with ideal sensors) under the robust supervisor: no runaway, no slip while held."""
+    for name, runaways in (("paper-fig10", 1), ("robust-switching", 0)):
+        scn = load_scenario(name).replace(**change)
+        chain = SensorChain.ideal_sensors() if seed is None else scn.sensors.with_seed(seed)
+        m = run_scenario(scn.with_sensors(chain)).metrics
+        assert len(m["runaways"]) == runaways, name
+        if name == "robust-switching":
+            assert m["slip_events_after_switch"] == [] and m["slip_events"] == []
