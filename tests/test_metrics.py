@@ -2,6 +2,8 @@
 slips, micro-slips and settling slips, slips while held (one that began before the switch
 included), runaways, errors on the measured and on the true position, drift and slope."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -41,6 +43,7 @@ def test_visible_slips_micro_slips_and_settling_are_told_apart():
               + slip(s, t, 2000, 2004, 4e-6)     # 4 um: a micro-slip
               + slip(s, t, 3000, 3040, 0.25e-3))  # a visible slip
     m = compute_metrics(result(t, s, events), MetricOptions(settling_time=0.5))
+    assert json.loads(json.dumps(m)) == m  # plain JSON types only (metrics.json)
     assert [e["t"] for e in m["slip_events"]] == [pytest.approx(t[3000] - 0.4 * TS)]
     assert m["slip_events"][0]["travel_m"] == pytest.approx(0.25e-3)
     assert m["slip_events"][0]["duration_s"] == pytest.approx(0.040 - 0.2 * TS, abs=1e-9)

@@ -183,14 +183,14 @@ def compute_metrics(result: Result, options: MetricOptions | None = None) -> dic
     detected, per_phase = [], []
     f_a_all = result["F_a"]
     for i0, i1 in phases:
-        t0, t1 = t[i0], t[i1 - 1]
+        t0, t1 = float(t[i0]), float(t[i1 - 1])
         found = detect_slips(t, v_meas, i0, i1, opt.detect_speed,
                              int(round(opt.detect_still / ts)),
                              max(1, int(round(opt.detect_window / ts))))
         detected += [{"t": round(x, 6)} for x in found]
         j0 = min(i0 + settle, i1)
         entry = {"t_start": round(float(t0), 6), "t_end": round(float(t1), 6),
-                 "slip_events": sum(t0 <= s["t"] < t1 for s in slips)}
+                 "slip_events": int(sum(t0 <= s["t"] < t1 for s in slips))}
         if i1 - j0 >= 2:
             static[j0:i1] = True
             duration = t[i1 - 1] - t[j0]
