@@ -43,8 +43,8 @@ class Slot:
     shape: tuple[int, ...] = ()
 
 
-class Record:
-    """A structure of named slots, compiled by numba as a record (see the module doc)."""
+class _Declared:
+    """Named slots, each declared once: their names and units."""
 
     def __init__(self, name: str, slots: tuple[Slot, ...]):
         names = [s.name for s in slots]
@@ -52,7 +52,6 @@ class Record:
             raise ValueError(f"{name}: a slot name is declared twice")
         self.name = name
         self.slots = tuple(slots)
-        self.dtype = np.dtype([(s.name, s.kind, s.shape) for s in slots], align=True)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -61,6 +60,14 @@ class Record:
     @property
     def units(self) -> dict[str, str]:
         return {s.name: s.unit for s in self.slots}
+
+
+class Record(_Declared):
+    """A structure of named slots, compiled by numba as a record (see the module doc)."""
+
+    def __init__(self, name: str, slots: tuple[Slot, ...]):
+        super().__init__(name, slots)
+        self.dtype = np.dtype([(s.name, s.kind, s.shape) for s in slots], align=True)
 
     def zeros(self) -> np.void:
         """A record with every slot zero (a memory before its reset)."""
@@ -110,27 +117,16 @@ def cell(rec: np.void) -> np.ndarray:
     return base
 
 
-class Table:
+class Table(_Declared):
     """Signals recorded sample by sample: a float array of shape (signals, samples)."""
 
     def __init__(self, name: str, slots: tuple[Slot, ...]):
-        names = [s.name for s in slots]
-        if len(set(names)) != len(names):
-            raise ValueError(f"{name}: a slot name is declared twice")
+        super().__init__(name, slots)
         if any(s.kind != "f8" or s.shape for s in slots):
             raise ValueError(f"{name}: a table records scalar floats only")
-        self.name = name
-        self.slots = tuple(slots)
         # a named tuple of row numbers: kernels write out[index.y, k]
-        self.index = namedtuple("_".join(name.split()) + "_rows", names)(*range(len(names)))
-
-    @property
-    def names(self) -> tuple[str, ...]:
-        return tuple(s.name for s in self.slots)
-
-    @property
-    def units(self) -> dict[str, str]:
-        return {s.name: s.unit for s in self.slots}
+        self.index = namedtuple("_".join(name.split()) + "_rows", self.names)(
+            *range(len(self.slots)))
 
     def empty(self, samples: int) -> np.ndarray:
         return np.empty((len(self.slots), samples))

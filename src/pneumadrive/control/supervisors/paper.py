@@ -53,8 +53,9 @@ PAPER = register(PlugIn(
 
 
 @dataclass(frozen=True)
-class SwitchingParams(_Section):
-    """The switching supervisor's gains and thresholds; eps_back defaults to 10 eps1."""
+class SwitchTest(_Section):
+    """What every switching supervisor takes: the pressure law's gains and the paper's
+    switch thresholds."""
 
     section: ClassVar[str] = "controller"
     k_p: float = _q("1/s", 0.0, 1e6, lo_open=True, doc="pressure law's gain, chamber P",
@@ -63,6 +64,12 @@ class SwitchingParams(_Section):
                     default=300.0)
     eps1: float = _q("m", 0.0, 1.0, lo_open=True, doc="position threshold", default=0.3e-3)
     eps2: float = _q("m/s", 0.0, 10.0, lo_open=True, doc="velocity threshold", default=3e-3)
+
+
+@dataclass(frozen=True)
+class SwitchingParams(SwitchTest):
+    """The switching supervisor's gains and thresholds; eps_back defaults to 10 eps1."""
+
     eps_back: float | None = _q("m", 0.0, 10.0, lo_open=True,
                                 doc="drift that ends the hold (default 10 eps1)", default=None)
 

@@ -36,15 +36,14 @@ The paper's own supervisor (:mod:`.paper`) stays as published.
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
-from typing import ClassVar
 
 from ..._compile import kernel
 from ...errors import ParameterError
 from ...layout import Slot
-from ...params import _q, _Section
+from ...params import _q
 from ...plugins import PlugIn, register
 from ..base import MODE_POSITION, MODE_PRESSURE, supervisor_record
-from .paper import SwitchingSupervisor
+from .paper import SwitchingSupervisor, SwitchTest
 
 
 @kernel
@@ -92,16 +91,9 @@ ROBUST = register(PlugIn(
 
 
 @dataclass(frozen=True)
-class RobustParams(_Section):
+class RobustParams(SwitchTest):
     """The robust supervisor's gains and thresholds (tuning values of the controller)."""
 
-    section: ClassVar[str] = "controller"
-    k_p: float = _q("1/s", 0.0, 1e6, lo_open=True, doc="pressure law's gain, chamber P",
-                    default=300.0)
-    k_n: float = _q("1/s", 0.0, 1e6, lo_open=True, doc="pressure law's gain, chamber N",
-                    default=300.0)
-    eps1: float = _q("m", 0.0, 1.0, lo_open=True, doc="position threshold", default=0.3e-3)
-    eps2: float = _q("m/s", 0.0, 10.0, lo_open=True, doc="velocity threshold", default=3e-3)
     still_time: float = _q("s", 0.0, 10.0, doc="the switch test holds that long in a row",
                            default=0.001)
     still_travel: float = _q("m", 0.0, 1.0, lo_open=True,
