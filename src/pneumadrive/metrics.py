@@ -12,6 +12,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from ._compile import kernel
 from .errors import ParameterError
 from .params import _q, _Section
 from .result import Result
@@ -59,23 +60,40 @@ def static_phases(result: Result) -> list[tuple[int, int]]:
     return phases
 
 
+@kernel
+def _bursts(v, i0, i1, speed, still_samples, window):
+    """Indices (from i0) of the samples of v[i0:i1] where |v|, averaged over ``window``
+    samples (trailing; partial means at the start), rises above ``speed`` after at least
+    ``still_samples`` samples below it."""
+    n = i1 - i0
+    out = np.empty(n, dtype=np.int64)
+    found = 0
+    csum = np.zeros(n + 1)
+    for k in range(n):
+        csum[k + 1] = csum[k] + v[i0 + k]
+    last = -1
+    for k in range(n):
+        if window <= 1:
+            level = abs(v[i0 + k])
+        elif k >= window - 1:
+            level = abs((csum[k + 1] - csum[k + 1 - window]) / window)
+        else:
+            level = abs(csum[k + 1] / (k + 1))
+        if level > speed:
+            if k - last - 1 >= still_samples:
+                out[found] = k
+                found += 1
+            last = k
+    return out[:found]
+
+
 def detect_slips(t: np.ndarray, v: np.ndarray, i0: int, i1: int, speed: float,
                  still_samples: int, window: int = 1) -> list[float]:
     """Times where |v|, averaged over ``window`` samples (trailing), rises above ``speed``
     after ``still_samples`` samples below it: a velocity burst after a standstill, as
     found in measured signals."""
-    seg = np.abs(v[i0:i1])
-    if window > 1:
-        c = np.cumsum(np.concatenate([[0.0], v[i0:i1]]))
-        avg = np.empty(seg.size)
-        avg[window - 1:] = (c[window:] - c[:-window]) / window
-        head = min(window - 1, seg.size)  # a phase shorter than the window: partial means
-        avg[:head] = c[1:head + 1] / np.arange(1, head + 1)
-        seg = np.abs(avg)
-    fast = np.flatnonzero(seg > speed)
-    # the samples below the speed just before each fast one
-    still = np.diff(fast, prepend=-1) - 1
-    return [float(x) for x in t[i0 + fast[still >= still_samples]]]
+    return [float(x) for x in t[i0 + _bursts(v, i0, i1, float(speed), int(still_samples),
+                                           int(window))]]
 
 
 def _slips(result: Result, phases: list[tuple[int, int]], held: np.ndarray,
@@ -138,11 +156,54 @@ def _runaways(result: Result, phases: list[tuple[int, int]], held: np.ndarray,
     return out
 
 
-def _slope(t: np.ndarray, p: np.ndarray) -> float:
-    """Least-squares slope of p(t). Sums, not a BLAS dot product: the same bits in every
-    process (a dot product's rounding may depend on where the arrays lie in memory)."""
-    tc = t - t.mean()
-    return float(np.sum(tc * (p - p.mean())) / np.sum(tc * tc))
+@kernel
+def _statistics(t, y, y_m, y_d, v_d, p_p, p_n, f_a, phases, settle, m, lo, hi):
+    """One compiled pass over the signals: the max |y - y_d| and |y_m - y_d| while
+    v_d != 0 (0 if it never is) and, per static phase [i0, i1) (statistics from j0 = i0 + settle):
+    samples, sum |y - y_d|, sum |y_m - y_d|, the total variation per second of p_P and
+    p_N averaged over m samples (its steps are (p[j+m] - p[j]) / m), their least-squares
+    slopes, and the least distance of F_a to the band [lo, hi] (over the whole phase).
+    Sequential sums: the same bits in every process."""
+    dyn, dyn_m = 0.0, 0.0
+    for k in range(t.size):
+        if v_d[k] != 0.0:
+            dyn = max(dyn, abs(y[k] - y_d[k]))
+            dyn_m = max(dyn_m, abs(y_m[k] - y_d[k]))
+    stats = np.zeros((phases.shape[0], 8))
+    for q in range(phases.shape[0]):
+        i0, i1 = phases[q, 0], phases[q, 1]
+        margin = np.inf
+        for k in range(i0, i1):
+            margin = min(margin, hi - f_a[k], f_a[k] - lo)
+        stats[q, 7] = margin
+        j0 = min(i0 + settle, i1)
+        n = i1 - j0
+        if n < 2:
+            continue
+        stats[q, 0] = n
+        t_mean = 0.0
+        for k in range(j0, i1):
+            stats[q, 1] += abs(y[k] - y_d[k])
+            stats[q, 2] += abs(y_m[k] - y_d[k])
+            t_mean += t[k]
+        t_mean /= n
+        duration = t[i1 - 1] - t[j0]
+        w = m if n >= m else 1
+        for c, p in ((0, p_p), (1, p_n)):
+            tv = 0.0
+            for k in range(j0, i1 - w):
+                tv += abs(p[k + w] - p[k])
+            stats[q, 3 + c] = tv / w / duration
+            p_mean = 0.0
+            for k in range(j0, i1):
+                p_mean += p[k]
+            p_mean /= n
+            num, den = 0.0, 0.0
+            for k in range(j0, i1):
+                num += (t[k] - t_mean) * (p[k] - p_mean)
+                den += (t[k] - t_mean) ** 2
+            stats[q, 5 + c] = num / den
+    return dyn, dyn_m, stats
 
 
 def compute_metrics(result: Result, options: MetricOptions | None = None) -> dict:
@@ -167,9 +228,7 @@ def compute_metrics(result: Result, options: MetricOptions | None = None) -> dic
             raise ParameterError(f"metrics need a closed-loop Result (no signal {name!r})")
     t, ts = result.t, result.sample_time
     y_d = result["y_d"]
-    err = np.abs(result["y"] - y_d)
-    err_m = np.abs(result.signals.get("y_meas", result["y"]) - y_d)
-    moving = result["v_d"] != 0.0
+    y_m = result.signals.get("y_meas", result["y"])
     phases = static_phases(result)
     settle = int(round(opt.settling_time / ts))
     v_meas = result.signals.get("v_meas", result["v"])
@@ -178,47 +237,40 @@ def compute_metrics(result: Result, options: MetricOptions | None = None) -> dic
     held = result.signals.get("ctrl_mode", np.zeros(t.size)) == 1
     slips, micro, settling = _slips(result, phases, held, opt)
     smooth_n = max(1, int(round(opt.smoothing / ts)))
-    static = np.zeros(t.size, dtype=bool)
-    drift, slope, margin = 0.0, 0.0, np.inf
+    table = np.array(phases, dtype=np.int64).reshape(-1, 2)
+    dyn, dyn_m, stats = _statistics(
+        t, result["y"], y_m, y_d, result["v_d"], result["p_P"], result["p_N"],
+        result["F_a"], table, settle, smooth_n, float(lo), float(hi))
     detected, per_phase = [], []
-    f_a_all = result["F_a"]
-    for i0, i1 in phases:
+    for (i0, i1), row in zip(phases, stats):
         t0, t1 = float(t[i0]), float(t[i1 - 1])
         found = detect_slips(t, v_meas, i0, i1, opt.detect_speed,
                              int(round(opt.detect_still / ts)),
                              max(1, int(round(opt.detect_window / ts))))
         detected += [{"t": round(x, 6)} for x in found]
-        j0 = min(i0 + settle, i1)
-        entry = {"t_start": round(float(t0), 6), "t_end": round(float(t1), 6),
+        entry = {"t_start": round(t0, 6), "t_end": round(t1, 6),
                  "slip_events": int(sum(t0 <= s["t"] < t1 for s in slips))}
-        if i1 - j0 >= 2:
-            static[j0:i1] = True
-            duration = t[i1 - 1] - t[j0]
-            for name in ("p_P", "p_N"):
-                p = result[name][j0:i1]
-                # total variation of the moving average: its steps are (p[j+n] - p[j]) / n
-                m = smooth_n if p.size >= smooth_n else 1
-                tv = float(np.sum(np.abs(p[m:] - p[:-m])) / m / duration)
-                drift, slope = max(drift, tv), max(slope, abs(_slope(t[j0:i1], p)))
-                entry[f"{name}_drift_pa_per_s"] = tv
-            entry["mean_error_m"] = float(np.mean(err[j0:i1]))
-            entry["mean_error_measured_m"] = float(np.mean(err_m[j0:i1]))
-        f_a = f_a_all[i0:i1]
-        margin = min(margin, float(np.min(np.minimum(hi - f_a, f_a - lo))))
+        if row[0]:
+            entry["p_P_drift_pa_per_s"] = float(row[3])
+            entry["p_N_drift_pa_per_s"] = float(row[4])
+            entry["mean_error_m"] = float(row[1] / row[0])
+            entry["mean_error_measured_m"] = float(row[2] / row[0])
         per_phase.append(entry)
+    static = stats[:, 0].sum()
+    margin = float(stats[:, 7].min()) if phases else np.inf
     return {
-        "max_dynamic_error_measured_m": float(np.max(err_m[moving])) if moving.any() else 0.0,
-        "mean_static_error_measured_m": float(np.mean(err_m[static])) if static.any() else 0.0,
-        "max_dynamic_error_m": float(np.max(err[moving])) if moving.any() else 0.0,
-        "mean_static_error_m": float(np.mean(err[static])) if static.any() else 0.0,
+        "max_dynamic_error_measured_m": float(dyn_m),
+        "mean_static_error_measured_m": float(stats[:, 2].sum() / static) if static else 0.0,
+        "max_dynamic_error_m": float(dyn),
+        "mean_static_error_m": float(stats[:, 1].sum() / static) if static else 0.0,
         "slip_events": slips,
         "slip_events_after_switch": [s for s in slips if s["after_switch"]],
         "micro_slip_events": micro,
         "settling_slip_events": settling,
         "runaways": _runaways(result, phases, held, opt),
         "slip_events_detected": detected,
-        "pressure_drift_pa_per_s": drift,
-        "pressure_slope_pa_per_s": slope,
+        "pressure_drift_pa_per_s": float(stats[:, 3:5].max()) if static else 0.0,
+        "pressure_slope_pa_per_s": float(np.abs(stats[:, 5:7]).max()) if static else 0.0,
         "min_stiction_margin_n": margin if np.isfinite(margin) else None,
         "static_phases": per_phase,
         "settling_time_s": opt.settling_time,
