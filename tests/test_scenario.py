@@ -3,6 +3,7 @@
 import pytest
 
 import pneumadrive as pd
+from pneumadrive.errors import ParameterError
 from pneumadrive.metrics import MetricOptions
 from pneumadrive.scenario import ControllerSpec, Scenario, builtin_scenarios, load_scenario
 
@@ -91,3 +92,18 @@ def test_compare_refuses_a_scenario_twice(capsys):
     from pneumadrive.cli import main
     assert main(["compare", "paper-fig10", "paper-fig10"]) == 2
     assert "given twice" in capsys.readouterr().err
+
+
+def test_moves_are_changed_one_by_index_or_all_at_once():
+    scn = load_scenario("paper-fig10")
+    every = scn.replace(**{"trajectory.moves.duration": "1.2 s"})
+    assert [m.duration for m in every.trajectory.moves] == [1.2, 1.2, 1.2]
+    assert [m.start for m in every.trajectory.moves] == [m.start for m in scn.trajectory.moves]
+    one = scn.replace(**{"trajectory.moves[1].to": "-50 mm"})
+    assert [m.target for m in one.trajectory.moves] == [0.125, -0.05, 0.125]
+    with pytest.raises(ParameterError, match=r"moves\[3\].to: the trajectory has 3 moves"):
+        scn.replace(**{"trajectory.moves[3].to": "0 mm"})
+    with pytest.raises(ParameterError, match="KEY one of start, duration, to"):
+        scn.replace(**{"trajectory.moves.speed": 1.0})
+    with pytest.raises(ParameterError, match="peak speed"):  # validated like the file
+        scn.replace(**{"trajectory.moves.duration": "0.5 s"})

@@ -337,6 +337,8 @@ class Scenario:
                 controller_changes[rest] = value
             elif head in ("name", "title", "description") and not rest:
                 data[head] = value
+            elif head == "trajectory" and rest.startswith("moves"):
+                _change_moves(data, dotted, value)
             elif head in ("trajectory", "simulation", "identification", "metrics", "initial",
                           "paper", "sensors") and rest and "." not in rest:
                 if value is None:  # back to the default
@@ -427,6 +429,26 @@ def _bench(ref, base: Path | None) -> Bench:
     if isinstance(ref, str):
         return Bench.from_toml((base or Path.cwd()) / ref)
     raise ParameterError(f"bench = {ref!r}: expected \"default\", a file name or a table")
+
+
+_MOVE = re.compile(r"trajectory\.moves(?:\[(\d+)\])?\.(start|duration|to)")
+
+
+def _change_moves(data: dict, dotted: str, value) -> None:
+    """``trajectory.moves[i].KEY`` (one move) or ``trajectory.moves.KEY`` (every move),
+    KEY start, duration or to."""
+    match = _MOVE.fullmatch(dotted)
+    moves = data.get("trajectory", {}).get("moves", [])
+    if match is None:
+        raise ParameterError(f"{dotted}: expected trajectory.moves[i].KEY or "
+                             "trajectory.moves.KEY, KEY one of start, duration, to")
+    index, key = match.groups()
+    if index is not None and int(index) >= len(moves):
+        raise ParameterError(f"{dotted}: the trajectory has {len(moves)} moves "
+                             f"(index 0 to {len(moves) - 1})")
+    targets = [moves[int(index)]] if index is not None else moves
+    for move in targets:
+        move[key] = value
 
 
 def _parse(data: dict, *, base: Path | None, bench: Bench | None = None) -> Scenario:
