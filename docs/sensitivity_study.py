@@ -34,10 +34,11 @@ RANGES = {
     "sensors.velocity_noise": (0.5e-3, 2e-3, "m/s"),
 }
 METRICS = (("slip_events", 1.0, "slips (static)"),
-           ("slip_events_after_switch", 1.0, "slips after switch"),
-           ("max_dynamic_error_m", 1e3, "max dyn. err [mm]"),
-           ("mean_static_error_m", 1e3, "static err [mm]"))
-OUT = Path("out/sensitivity")
+           ("slip_events_after_switch", 1.0, "slips while held"),
+           ("runaways", 1.0, "runaways"),
+           ("max_dynamic_error_measured_m", 1e3, "max dyn. err [mm]"),
+           ("mean_static_error_measured_m", 1e3, "static err [mm]"))
+OUT = Path("out/sensitivity")  # the errors as measured, slips visible (> 10 um)
 
 
 def _spec(lo, hi, unit, n=5):
@@ -54,8 +55,8 @@ def one_at_a_time(name: str, seeds: int) -> dict:
         ok = table[table["status"] == "ok"]
         out[param] = {key: ok.groupby(param)[key].median().to_numpy() * scale
                       for key, scale, _ in METRICS}
-        out[param]["after_rate"] = (ok["slip_events_after_switch"] > 0).groupby(
-            ok[param]).mean().to_numpy()
+        held = (ok["slip_events_after_switch"] > 0) | (ok["runaways"] > 0)
+        out[param]["held_rate"] = held.groupby(ok[param]).mean().to_numpy()
         out[param]["failed"] = int((table["status"] != "ok").sum())
     return out
 
@@ -90,8 +91,8 @@ def main() -> None:
               + ", ".join(f"{label} median {ok[k].median() * s:.3g} "
                           f"[{ok[k].quantile(0.025) * s:.3g}, {ok[k].quantile(0.975) * s:.3g}]"
                           for k, s, label in METRICS)
-              + f"; runs with a slip after the switch: "
-                f"{int((ok['slip_events_after_switch'] > 0).sum())}")
+              + f"; runs with a slip while held or a runaway: "
+                f"{int(((ok['slip_events_after_switch'] > 0) | (ok['runaways'] > 0)).sum())}")
         # rank correlation of each value with the slips over the hypercube
         ranks = {p: np.corrcoef(ok[p].rank(), ok["slip_events"].rank())[0, 1] for p in RANGES}
         print("Spearman rank correlation with slips (static): " + ", ".join(
@@ -107,8 +108,8 @@ def _figure(results: dict, path: Path) -> None:
     fig = Figure(figsize=(12, 6.5), layout="constrained")
     axes = fig.subplots(1, 4, sharey=True)
     y = np.arange(len(params))
-    panels = (METRICS[0], ("after_rate", 1.0, "runs with a slip after the switch"),
-              METRICS[2], METRICS[3])
+    panels = (METRICS[0], ("held_rate", 1.0, "runs slipping or running away while held"),
+              METRICS[3], METRICS[4])
     for ax, (key, _, label) in zip(axes, panels):
         for offset, (name, color) in ((-0.18, ("paper-fig9", "C3")), (0.18, ("paper-fig10", "C0"))):
             for i, p in enumerate(params):
