@@ -110,7 +110,7 @@ def test_compare_refuses_a_bad_scenario_before_running_any(tmp_path, capsys):
                    'max_speed = 1\n')
     assert main(["compare", "paper-fig9", str(bad)]) == 2
     err = capsys.readouterr().err
-    assert "controller.law = 'fuzzy': must be one of ('position', 'switching', 'robust')" in err
+    assert "controller.law = 'fuzzy': must be one of ('position', 'switching', 'robust', 'settle')" in err
     assert "running" not in err
     assert main(["run", "paper-fig11"]) == 2
     assert "no such file, nor a built-in scenario" in capsys.readouterr().err

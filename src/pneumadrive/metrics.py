@@ -97,19 +97,21 @@ def detect_slips(t: np.ndarray, v: np.ndarray, i0: int, i1: int, speed: float,
 
 
 def _slips(result: Result, phases: list[tuple[int, int]], held: np.ndarray,
-           opt: MetricOptions) -> tuple[list[dict], list[dict], list[dict]]:
+           correcting: np.ndarray, opt: MetricOptions):
     """Breakaways in static phases, from the plant's events, as (slips, micro-slips,
-    settling slips). A slip lasts from its breakaway to the next stick (or the run's
-    end); its travel is the largest distance from where it broke away. Held: the
-    supervisor held the pressures at some sample of the slip (one that began before the
-    switch and went on after it included). Settling: it broke away within the settling
-    time under position control (the end of the move), not counted as a static slip."""
+    settling slips, corrections). A slip lasts from its breakaway to the next stick (or
+    the run's end); its travel is the largest distance from where it broke away. Held:
+    the supervisor held the pressures at some sample of the slip (one that began before
+    the switch and went on after it included). Settling: it broke away within the
+    settling time under position control (the end of the move), not counted as a static
+    slip. Corrections: it broke away while the supervisor was correcting the position on
+    purpose (ctrl_mode 2, a knock): a controlled move, not a slip."""
     t, ts, y = result.t, result.sample_time, result["y"]
     n = t.size
     events = result.events
-    slips, micro, settling = [], [], []
+    slips, micro, settling, corrections = [], [], [], []
     if not phases:
-        return slips, micro, settling
+        return slips, micro, settling, corrections
     sticks = np.array([e.t for e in events if e.kind == "stick"])
     for e in events:
         if e.kind not in ("breakaway+", "breakaway-"):
@@ -126,13 +128,15 @@ def _slips(result: Result, phases: list[tuple[int, int]], held: np.ndarray,
         was_held = bool(held[i_b:max(i_e, i_b + 1)].any())
         entry = {"t": round(e.t, 6), "direction": e.kind[-1], "travel_m": travel,
                  "duration_s": round(t_end - e.t, 6), "after_switch": was_held}
-        if travel <= opt.slip_travel:
+        if correcting[i_b]:
+            corrections.append(entry)
+        elif travel <= opt.slip_travel:
             micro.append(entry)
         elif not was_held and e.t < t[phase[0]] + opt.settling_time:
             settling.append(entry)
         else:
             slips.append(entry)
-    return slips, micro, settling
+    return slips, micro, settling, corrections
 
 
 def _runaways(result: Result, phases: list[tuple[int, int]], held: np.ndarray,
@@ -214,8 +218,8 @@ def compute_metrics(result: Result, options: MetricOptions | None = None) -> dic
     mean_static_error (mean |y - y_d| over static phases after the settling time).
     Slips, from the plant's friction mode (:func:`_slips`): slip_events (visible slips
     in static phases, each with its time, direction, travel and duration),
-    micro_slip_events, settling_slip_events, slip_events_after_switch (the visible slips
-    while the pressures were held); runaways (:func:`_runaways`); slip_events_detected
+    micro_slip_events, settling_slip_events, correction_moves (the supervisor's knocks),
+    slip_events_after_switch (the visible slips while the pressures were held); runaways (:func:`_runaways`); slip_events_detected
     (from the measured velocity only). pressure_drift_pa_per_s (worst static phase and
     chamber: total variation of the pressure, smoothed over ``smoothing`` s, per
     second), pressure_slope_pa_per_s (worst least-squares slope), min_stiction_margin_n
@@ -234,8 +238,9 @@ def compute_metrics(result: Result, options: MetricOptions | None = None) -> dic
     v_meas = result.signals.get("v_meas", result["v"])
     lo, hi = result.info.get("stiction_band", (-np.inf, np.inf))
     # the supervisor's pressure regulation (ctrl_mode 1) holds the pressures
-    held = result.signals.get("ctrl_mode", np.zeros(t.size)) == 1
-    slips, micro, settling = _slips(result, phases, held, opt)
+    mode = result.signals.get("ctrl_mode", np.zeros(t.size))
+    held = mode == 1
+    slips, micro, settling, corrections = _slips(result, phases, held, mode == 2, opt)
     smooth_n = max(1, int(round(opt.smoothing / ts)))
     table = np.array(phases, dtype=np.int64).reshape(-1, 2)
     dyn, dyn_m, stats = _statistics(
@@ -267,6 +272,7 @@ def compute_metrics(result: Result, options: MetricOptions | None = None) -> dic
         "slip_events_after_switch": [s for s in slips if s["after_switch"]],
         "micro_slip_events": micro,
         "settling_slip_events": settling,
+        "correction_moves": corrections,
         "runaways": _runaways(result, phases, held, opt),
         "slip_events_detected": detected,
         "pressure_drift_pa_per_s": float(stats[:, 3:5].max()) if static else 0.0,

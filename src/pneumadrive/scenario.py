@@ -26,8 +26,8 @@ from typing import Any, ClassVar
 
 from .control.laws import POSITION_LAWS, LawGains, PositionGains
 from .control.model import ControlModel, IdentificationGrid, identify
-from .control.supervisors import (RobustParams, RobustSwitching, SwitchingParams,
-                                  SwitchingSupervisor)
+from .control.supervisors import (RobustParams, RobustSwitching, SettleSwitching,
+                                  SwitchingParams, SwitchingSupervisor)
 from .errors import ParameterError
 from .metrics import MetricOptions, compute_metrics
 from .params import Bench, _q, _Section, default_bench
@@ -37,9 +37,10 @@ from .simulate import DEFAULT_SAMPLE_TIME, DEFAULT_SUBSTEPS, InitialState, simul
 from .trajectory import Trajectory
 from .units import format_quantity, parse_quantity
 
-LAWS = ("position", "switching", "robust")
+LAWS = ("position", "switching", "robust", "settle")
 # the supervised laws: their supervisor class (its params_class gives the table's keys)
-_SUPERVISED = {"switching": SwitchingSupervisor, "robust": RobustSwitching}
+_SUPERVISED = {"switching": SwitchingSupervisor, "robust": RobustSwitching,
+               "settle": SettleSwitching}
 _NAME = re.compile(r"[A-Za-z0-9._-]{1,100}")
 CHAINS = ("bench", "ideal")
 _TOP = ("name", "title", "description", "bench", "controller", "trajectory", "simulation",
@@ -178,7 +179,7 @@ class ControllerSpec:
             return position
         cls = _SUPERVISED[self.law]
         params = {f.name: getattr(self.switching, f.name) for f in fields(cls.params_class)}
-        if cls is RobustSwitching:
+        if issubclass(cls, RobustSwitching):  # counts its windows in samples
             params["sample_time"] = sample_time
         return cls(position, **params)
 

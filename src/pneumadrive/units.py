@@ -20,6 +20,7 @@ _UNITS: dict[str, dict[str, float]] = {
     "kg/m^3": {"kg/m^3": 1.0},
     "Pa": {"Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "bar": 1e5},
     "N": {"N": 1.0, "kN": 1e3},
+    "N/s": {"N/s": 1.0, "N/ms": 1e3, "kN/s": 1e3},
     "N/m": {"N/m": 1.0, "N/mm": 1e3, "N/um": 1e6},
     "N s/m": {"N s/m": 1.0, "N/(m/s)": 1.0},
     "s/m": {"s/m": 1.0},

@@ -128,3 +128,51 @@ def test_where_the_papers_supervisor_runs_away_it_does_not(change, seed):
         assert len(m["runaways"]) == runaways, name
         if name == "robust-switching":
             assert m["slip_events_after_switch"] == [] and m["slip_events"] == []
+
+
+# --- the settling supervisor (no-stick-slip) ------------------------------------------
+
+def settle(bench, model, **params):
+    from pneumadrive.control.supervisors import SettleSwitching
+
+    return SettleSwitching(PositionTracking(bench, model), sample_time=1e-3, **params)
+
+
+def test_a_knock_ramps_towards_the_target_and_drops_at_its_peak(bench, model):
+    """Stuck 0.1 mm short: after the rest, the force the model predicts ramps towards +y
+    (fast, then slowly within slow_band of the peak) and is put back to the centre at
+    the peak; a knock that did not move raises the next peak by peak_step."""
+    from pneumadrive.control.base import MODE_CORRECTING
+
+    ctrl = settle(bench, model, rest_time=0.005, stop_time=0.002, ramp=10000.0,
+                  first_peak=33.0, slow_band=12.0, slow_fraction=0.5, peak_step=8.0)
+    ref = Reference(0.0, 0.0, 0.0, 0.0)
+    p_n = (bench.cylinder.area_p * 5e5 - bench.external_force) / bench.cylinder.area_n
+    m = Measurement(-1e-4, 0.0, 0.0, 5e5, p_n)   # F = 0 at the capture
+    ctrl.reset(m, ref)
+    forces, modes, peaks = [], [], []
+    for k in range(40):
+        ctrl.step(k * 1e-3, m, ref)   # the carriage never moves
+        mode, p_p_d, p_n_d = ctrl.monitor()
+        modes.append(mode)
+        forces.append(force(bench, p_p_d, p_n_d))
+        peaks.append(float(ctrl._H["peak_pos"]))
+    assert modes[:5] == [MODE_PRESSURE] * 5 and modes[5] == MODE_CORRECTING
+    # 10 N a sample while below peak - slow_band = 21 N, then 5 N a sample; at the 33 N
+    # peak, back to the centre
+    np.testing.assert_allclose(forces[5:11], [0.0, 10.0, 20.0, 30.0, 35.0, 0.0], atol=1e-6)
+    # after each rest, a knock that did not move raises the next peak by 8 N
+    assert list(dict.fromkeys(peaks)) == [33.0, 41.0, 49.0]
+    assert max(forces[11:25]) == pytest.approx(45.0, abs=1e-6)  # 0..30 fast, 35, 40, 45
+
+
+def test_no_stick_slip_on_the_bench_chain():
+    """The strategy of issue 10 item 4 on two seeds of the bench chain: no slip, no
+    runaway, the measured static error under 0.05 mm, its knocks reported apart."""
+    scn = load_scenario("no-stick-slip")
+    for seed in (0, 8):
+        m = run_scenario(scn.with_sensors(scn.sensors.with_seed(seed))).metrics
+        assert m["slip_events"] == [] and m["runaways"] == []
+        assert m["settling_slip_events"] == [] and m["slip_events_after_switch"] == []
+        assert m["mean_static_error_measured_m"] < 0.05e-3
+        assert len(m["correction_moves"]) > 0

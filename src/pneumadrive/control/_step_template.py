@@ -20,7 +20,7 @@ def control_step(M, G, L, K, H, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d):
     called while the pressures are held, so its integrators freeze.
     """
     supervisor_decide(M, K, H, y, v, p_p, p_n, y_d, v_d)
-    if H.mode == MODE_PRESSURE:
+    if H.mode >= MODE_PRESSURE:  # holding, or correcting by pressure references
         return pressure_command(M, K, y, v, p_p, p_n, H.p_p_d, H.p_n_d)
     u = law_command(M, G, L, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d)
     lim = M.u_limit

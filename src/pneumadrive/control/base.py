@@ -76,12 +76,14 @@ MODEL = Record("control model", (
 
 # the supervisor's state, recorded as ctrl_mode, p_P_d, p_N_d
 SUPERVISOR_MEMORY = Record("supervisor memory", (
-    Slot("mode", "1", "MODE_POSITION or MODE_PRESSURE", kind="i8"),
+    Slot("mode", "1", "MODE_POSITION, MODE_PRESSURE or MODE_CORRECTING", kind="i8"),
     Slot("p_p_d", "Pa", "pressure reference of chamber P (held)"),
     Slot("p_n_d", "Pa", "pressure reference of chamber N (held)"),
 ))
 # controller modes, recorded as ``ctrl_mode``
-MODE_POSITION, MODE_PRESSURE = 0, 1
+# MODE_CORRECTING: the pressure law acts, on references the supervisor moves on purpose
+# (a controlled correction of the position; its motion is not a slip of the hold)
+MODE_POSITION, MODE_PRESSURE, MODE_CORRECTING = 0, 1, 2
 # every supervisor's record starts with the pressure law's gains (Eq. 25)
 PRESSURE_GAINS = (Slot("k_p", "1/s", "pressure law's gain, chamber P (Eq. 25)"),
                   Slot("k_n", "1/s", "pressure law's gain, chamber N (Eq. 25)"))

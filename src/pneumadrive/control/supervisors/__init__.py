@@ -16,6 +16,8 @@ from .hold import PressureRegulation
 from .none import NO_SUPERVISOR
 from .paper import SwitchingParams, SwitchingSupervisor
 from .robust import RobustParams, RobustSwitching
+from .settle import SettleParams, SettleSwitching
 
 __all__ = ["NO_SUPERVISOR", "PRESSURE_GAINS", "PressureRegulation", "RobustParams",
-           "RobustSwitching", "SwitchingParams", "SwitchingSupervisor", "supervisor_record"]
+           "RobustSwitching", "SettleParams", "SettleSwitching", "SwitchingParams",
+           "SwitchingSupervisor", "supervisor_record"]

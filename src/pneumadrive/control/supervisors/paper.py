@@ -151,7 +151,7 @@ class SwitchingSupervisor(BuiltinController):
         if self._python is None:
             return super().step(t, m, r)
         self._decide(self._M, self._K, self._H, m.y, m.v, m.p_P, m.p_N, r.y_d, r.v_d)
-        if self._H["mode"] == MODE_PRESSURE:
+        if self._H["mode"] >= MODE_PRESSURE:
             return pressure_command(self._M, self._K, m.y, m.v, m.p_P, m.p_N,
                                     float(self._H["p_p_d"]), float(self._H["p_n_d"]))
         return self._python.step(t, m, r)
