@@ -145,8 +145,9 @@ def plot_experiment(result: Result, *, title: str = "", metrics: dict | None = N
     ax.step(*_thin(t, result["ctrl_mode"]), where="post", color="C4", label="controller")
     ax.step(*_thin(t, 0.5 * result["mode"] - 1.6), where="post", color="C3", lw=0.8,
             label="friction (stick at -1.6)")
-    ax.set_yticks([-2.1, -1.6, -1.1, 0, 1], ["slip -", "stick", "slip +", "position", "pressure"])
-    ax.set_ylim(-2.4, 1.4)
+    ax.set_yticks([-2.1, -1.6, -1.1, 0, 1, 2],
+                  ["slip -", "stick", "slip +", "position", "pressure", "correcting"])
+    ax.set_ylim(-2.4, 2.4 if np.any(result["ctrl_mode"] == 2) else 1.4)
     ax.legend(loc="upper right", ncol=2, fontsize="small")
     ax.set_xlabel("t [s]")
     for a in axes:
