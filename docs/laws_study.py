@@ -1,0 +1,87 @@
+"""Every strategy over noise seeds, in one table and one figure (issue 10).
+
+Each law alone and under the paper's supervisor, the robust supervisor and the
+no-stick-slip strategy, over 200 noise seeds of the bench chain; written to
+``out/laws/<scenario>/`` (the campaigns' tables) and ``docs/figures/laws.png``, and
+printed as the README's table (median [2.5 %, 97.5 %]; runs of 200).
+
+Run: python docs/laws_study.py [--seeds 200]
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+import pneumadrive as pn
+
+SCENARIOS = ("paper-fig9", "paper-fig10", "robust-switching", "no-stick-slip",
+             "backstepping", "backstepping-switching", "sliding", "sliding-switching",
+             "supertwisting", "supertwisting-switching", "pid", "pid-switching")
+OUT = Path("out/laws")
+
+
+def _q(col, fmt="{:.3g}", scale=1.0) -> str:
+    c = col.astype(float) * scale
+    return (f"{fmt.format(c.median())} [{fmt.format(c.quantile(0.025))}, "
+            f"{fmt.format(c.quantile(0.975))}]")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=200)
+    args = ap.parse_args()
+    tables = {}
+    for name in SCENARIOS:
+        folder = OUT / name
+        table = pn.sweep(name, seeds=args.seeds, out=folder,
+                         resume=(folder / "campaign.json").exists())
+        tables[name] = table[table["status"] == "ok"]
+    print("| scenario | max dyn. error, measured [mm] | mean static error, measured [mm] | "
+          "mean static error, true [mm] | slips (static) | runs with a slip | runs with a "
+          "slip while held | runs with a runaway | drift [kPa/s] |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for name, t in tables.items():
+        print(f"| {name} | {_q(t.max_dynamic_error_measured_m, scale=1e3)} | "
+              f"{_q(t.mean_static_error_measured_m, scale=1e3)} | "
+              f"{_q(t.mean_static_error_m, scale=1e3)} | {_q(t.slip_events, '{:.0f}')} | "
+              f"{int((t.slip_events > 0).sum())} | {int((t.slip_events_after_switch > 0).sum())} | "
+              f"{int((t.runaways > 0).sum())} | {_q(t.pressure_drift_pa_per_s, scale=1e-3)} |")
+    _figure(tables, Path(__file__).parent / "figures" / "laws.png")
+
+
+def _figure(tables: dict, path: Path) -> None:
+    from matplotlib.figure import Figure
+
+    names = [n for n in tables if not n.startswith("pid")]  # the PID is off these scales
+    panels = (("max_dynamic_error_measured_m", 1e3, "max dynamic error, measured [mm]"),
+              ("mean_static_error_measured_m", 1e3, "mean static error, measured [mm]"),
+              ("slip_events", 1.0, "visible slips in static phases"))
+    fig = Figure(figsize=(12, 5.5), layout="constrained")
+    axes = fig.subplots(1, len(panels) + 1, sharey=True)
+    y = np.arange(len(names))
+    for ax, (key, scale, label) in zip(axes, panels):
+        data = [tables[n][key].astype(float).to_numpy() * scale for n in names]
+        ax.boxplot(data, positions=y, orientation="horizontal", widths=0.6, showfliers=False,
+                   whis=(2.5, 97.5))
+        ax.set_title(label, fontsize="medium")
+        ax.grid(axis="x", alpha=0.3)
+    ax = axes[-1]
+    held = [((tables[n].slip_events_after_switch > 0) | (tables[n].runaways > 0)).mean()
+            for n in names]
+    ax.barh(y, held, color="C3")
+    ax.set_title("runs that slip or run away\nwhile held", fontsize="medium")
+    ax.set_xlim(0, max(0.15, max(held) * 1.1))
+    axes[0].set_yticks(y, names, fontsize="small")
+    axes[0].invert_yaxis()
+    fig.suptitle(f"Every strategy over {len(next(iter(tables.values())))} noise seeds of "
+                 "the bench chain (boxes: quartiles, whiskers: 2.5-97.5 %)",
+                 fontsize="medium")
+    fig.savefig(path, dpi=90)
+    print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()
