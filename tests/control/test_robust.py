@@ -176,3 +176,15 @@ def test_no_stick_slip_on_the_bench_chain():
         assert m["settling_slip_events"] == [] and m["slip_events_after_switch"] == []
         assert m["mean_static_error_measured_m"] < 0.05e-3
         assert len(m["correction_moves"]) > 0
+
+
+def test_no_stick_slip_with_exact_measurements():
+    """With ideal sensors (the controller reads the plant exactly; the friction is still
+    unknown to it): no slip, the static error under 0.05 mm, the dynamic error below
+    position control alone's."""
+    fig9 = run_scenario(load_scenario("paper-fig9").with_sensors(SensorChain.ideal_sensors()))
+    m = run_scenario(load_scenario("no-stick-slip").with_sensors(
+        SensorChain.ideal_sensors())).metrics
+    assert m["slip_events"] == [] and m["runaways"] == [] and m["micro_slip_events"] == []
+    assert m["mean_static_error_m"] < 0.05e-3
+    assert m["max_dynamic_error_m"] < fig9.metrics["max_dynamic_error_m"]
