@@ -138,14 +138,21 @@ class Result:
         path = Path(path)
         names = self.names
         header = ",".join(["t [s]"] + [f"{n} [{self.units[n]}]" for n in names])
-        with path.open("w", newline="", encoding="utf-8") as handle:
-            handle.write(header + "\r\n")
-            # in blocks of rows, so that a long run never holds its whole table twice
+        from ._csvformat import format_rows
+
+        columns = [self.t] + [self.signals[n] for n in names]
+        with path.open("wb") as handle:
+            handle.write(header.encode("utf-8") + b"\r\n")
+            # in blocks of rows, so that a long run never holds its whole table twice;
+            # each value '%.10g', formatted by compiled code (the bytes numpy.savetxt wrote)
             block = 20_000
+            rows = np.empty((min(block, self.t.size), len(columns)))
             for i in range(0, self.t.size, block):
-                rows = np.column_stack([self.t[i:i + block]]
-                                       + [self.signals[n][i:i + block] for n in names])
-                np.savetxt(handle, rows, fmt="%.10g", delimiter=",", newline="\r\n")
+                stop = min(i + block, self.t.size)
+                part = rows[:stop - i]
+                for j, c in enumerate(columns):
+                    part[:, j] = c[i:stop]
+                handle.write(format_rows(part))
         return path
 
     def events_to_csv(self, path: str | Path) -> Path:
