@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from .._roots import brentq
 from ..errors import ParameterError
 from ..params import Bench
 from .drive import characteristic
@@ -9,8 +10,6 @@ from .drive import characteristic
 
 def _zero_flow_pressure(q, u, lo, hi):
     """The pressure where q_m(u, p) = 0 (q_m falls with p), within [lo, hi]."""
-    from scipy.optimize import brentq  # loaded when first needed: 0.37 s of import
-
     f = lambda p: float(q(u, p))  # noqa: E731
     if f(lo) <= 0.0:
         return lo
@@ -47,8 +46,6 @@ def rest_pressures(bench: Bench) -> tuple[float, float, float]:
     if force(-lim) * force(lim) > 0:
         raise ParameterError("the drive has no rest state with zero applied force within "
                              f"+-{lim:g} V (check the external load and the pressures)")
-    from scipy.optimize import brentq
-
     u = brentq(force, -lim, lim, xtol=1e-12)
     p_p, p_n = pressures(u)
     return p_p, p_n, u
