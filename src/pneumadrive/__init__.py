@@ -19,7 +19,6 @@ The public API, by step of an experiment:
   :func:`plot_experiment`, :func:`plot_identification`
 """
 
-from .campaign import sweep
 from .control.base import Controller, Measurement, Reference
 from .control.laws import (Backstepping, PIDFeedforward, PositionGains, PositionTracking,
                            SlidingMode, SuperTwisting)
@@ -30,12 +29,10 @@ from .metrics import MetricOptions, compute_metrics
 from .params import Bench, default_bench
 from .plant.equilibrium import rest_pressures
 from .plant.flow import FlowMap
-from .plant.rig import friction_rig
 from .result import Event, Result
 from .scenario import Experiment, Scenario, load_scenario, run_scenario
 from .sensing.sensors import SensorChain
 from .simulate import InitialState, simulate
-from .steppable import Drive
 from .trajectory import Move, Trajectory
 
 __all__ = [
@@ -50,8 +47,10 @@ __all__ = [
 ]
 from ._version import __version__  # noqa: E402
 
-# the figures need matplotlib (0.45 s of import): loaded when first asked for
-_LAZY = {"plot_drive": "plots", "plot_experiment": "plots", "plot_identification": "plots"}
+# loaded when first asked for: the figures need matplotlib (0.45 s of import); the
+# campaign runner, the steppable drive and the friction rig are not needed for a run
+_LAZY = {"plot_drive": "plots", "plot_experiment": "plots", "plot_identification": "plots",
+         "sweep": "campaign", "Drive": "steppable", "friction_rig": "plant.rig"}
 
 
 def __getattr__(name: str):

@@ -72,6 +72,47 @@ def _prune(current: str, max_age_days: float = 30.0) -> None:
 warnings.filterwarnings("ignore", message=r".*has been considered a subtype of Record",
                         category=numba.NumbaExperimentalFeatureWarning)
 
+def _blas_check_without_scipy_linalg() -> None:
+    """Let numba's one-time BLAS probe look for SciPy's BLAS without importing scipy.linalg.
+
+    On its first dispatch (even a cache hit) numba imports ``numba.np.arraymath``, whose
+    import-time probe ``_HAVE_BLAS = _check_blas()`` runs ``import scipy.linalg.cython_blas``:
+    the whole of ``scipy.linalg`` and SciPy's array-API layer, 0.3 s of every process's
+    first call, while no kernel of pneumadrive calls BLAS. Here that probe alone is
+    answered by finding the extension's file (what the import would have found); the real
+    ``ensure_blas`` is put back at once, so a kernel that does use BLAS (``np.dot``,
+    ``np.linalg``) still imports and checks it when it is compiled. Skipped if numba's
+    internals differ from the version this was written for (0.58 to 0.61).
+    """
+    import importlib.util
+    import sys
+
+    if "numba.np.arraymath" in sys.modules:
+        return
+    try:
+        from numba.np import linalg as _linalg
+
+        real = _linalg.ensure_blas
+        spec = importlib.util.find_spec("scipy.linalg")
+    except (ImportError, AttributeError, ValueError):
+        return
+    folders = list(spec.submodule_search_locations or []) if spec else []
+    found = any(Path(f).glob("cython_blas.*") for f in folders)
+    if not found:
+        return  # numba's own probe says so, the slow way
+
+    def probe() -> None:
+        return None
+
+    _linalg.ensure_blas = probe
+    try:
+        import numba.np.arraymath  # noqa: F401  (its _HAVE_BLAS is now True)
+    finally:
+        _linalg.ensure_blas = real
+
+
+_blas_check_without_scipy_linalg()
+
 if not os.environ.get("NUMBA_CACHE_DIR"):
     numba.config.CACHE_DIR = _cache_dir()
     _prune(numba.config.CACHE_DIR)
