@@ -165,7 +165,7 @@ def test_an_unwritable_cache_folder_falls_back_with_a_warning(tmp_path):
     import os
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
     env["XDG_CACHE_HOME"] = "/proc/no-such-folder"
-    out = subprocess.run([sys.executable, "-c", "import pneumadrive, numba; "
+    out = subprocess.run([sys.executable, "-c", "import pneumadrive._compile, numba; "
                           "print(numba.config.CACHE_DIR)"], env=env, capture_output=True,
                          text=True, timeout=120)
     assert out.returncode == 0

@@ -19,38 +19,37 @@ The public API, by step of an experiment:
   :func:`plot_experiment`, :func:`plot_identification`
 """
 
-from .control.base import Controller, Measurement, Reference
-from .control.laws import (Backstepping, PIDFeedforward, PositionGains, PositionTracking,
-                           SlidingMode, SuperTwisting)
-from .control.model import ControlModel, IdentificationError, identify
-from .control.supervisors import PressureRegulation, SwitchingSupervisor
-from .errors import ParameterError, SimulationError
-from .metrics import MetricOptions, compute_metrics
-from .params import Bench, default_bench
-from .plant.equilibrium import rest_pressures
-from .plant.flow import FlowMap
-from .result import Event, Result
-from .scenario import Experiment, Scenario, load_scenario, run_scenario
-from .sensing.sensors import SensorChain
-from .simulate import InitialState, simulate
-from .trajectory import Move, Trajectory
+import sys as _sys
+import types as _types
 
-__all__ = [
-    "Backstepping", "Drive", "PIDFeedforward", "SensorChain", "SlidingMode", "SuperTwisting",
-    "Bench", "ControlModel", "Controller", "Event", "Experiment", "FlowMap",
-    "IdentificationError",
-    "InitialState", "Measurement", "MetricOptions", "Move", "ParameterError", "PositionGains",
-    "PositionTracking", "PressureRegulation", "Reference", "Result", "Scenario",
-    "SimulationError", "SwitchingSupervisor", "Trajectory", "compute_metrics", "default_bench",
-    "friction_rig", "identify", "load_scenario", "plot_drive", "plot_experiment",
-    "plot_identification", "rest_pressures", "run_scenario", "simulate", "sweep",
-]
+# Every public name is loaded when first used (PEP 562): ``import pneumadrive`` costs
+# nothing, a figure process never loads numba, and a run loads what it runs.
+_LAZY = {
+    "Controller": "control.base", "Measurement": "control.base", "Reference": "control.base",
+    "Backstepping": "control.laws", "PIDFeedforward": "control.laws",
+    "PositionGains": "control.laws", "PositionTracking": "control.laws",
+    "SlidingMode": "control.laws", "SuperTwisting": "control.laws",
+    "ControlModel": "control.model", "IdentificationError": "control.model",
+    "identify": "control.model",
+    "PressureRegulation": "control.supervisors", "SwitchingSupervisor": "control.supervisors",
+    "ParameterError": "errors", "SimulationError": "errors",
+    "MetricOptions": "metrics", "compute_metrics": "metrics",
+    "Bench": "params", "default_bench": "params",
+    "rest_pressures": "plant.equilibrium", "FlowMap": "plant.flow",
+    "friction_rig": "plant.rig",
+    "Event": "result", "Result": "result",
+    "Experiment": "scenario", "Scenario": "scenario", "load_scenario": "scenario",
+    "run_scenario": "scenario",
+    "SensorChain": "sensing.sensors",
+    "InitialState": "simulate", "simulate": "simulate",
+    "Drive": "steppable",
+    "Move": "trajectory", "Trajectory": "trajectory",
+    "sweep": "campaign",
+    "plot_drive": "plots", "plot_experiment": "plots", "plot_identification": "plots",
+}
+
+__all__ = sorted(_LAZY)
 from ._version import __version__  # noqa: E402
-
-# loaded when first asked for: the figures need matplotlib (0.45 s of import); the
-# campaign runner, the steppable drive and the friction rig are not needed for a run
-_LAZY = {"plot_drive": "plots", "plot_experiment": "plots", "plot_identification": "plots",
-         "sweep": "campaign", "Drive": "steppable", "friction_rig": "plant.rig"}
 
 
 def __getattr__(name: str):
@@ -61,3 +60,21 @@ def __getattr__(name: str):
         globals()[name] = value
         return value
     raise AttributeError(f"module 'pneumadrive' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
+
+class _Package(_types.ModuleType):
+    """The package's module: importing the submodule ``pneumadrive.simulate`` (which the
+    import system binds as an attribute of its package) must not hide the function
+    ``pneumadrive.simulate``; the submodule stays in ``sys.modules``."""
+
+    def __setattr__(self, name, value):
+        if name == "simulate" and isinstance(value, _types.ModuleType):
+            value = value.simulate
+        super().__setattr__(name, value)
+
+
+_sys.modules[__name__].__class__ = _Package

@@ -81,8 +81,8 @@ def _blas_check_without_scipy_linalg() -> None:
     first call, while no kernel of pneumadrive calls BLAS. Here that probe alone is
     answered by finding the extension's file (what the import would have found); the real
     ``ensure_blas`` is put back at once, so a kernel that does use BLAS (``np.dot``,
-    ``np.linalg``) still imports and checks it when it is compiled. Skipped if numba's
-    internals differ from the version this was written for (0.58 to 0.61).
+    ``np.linalg``) still imports and checks it when it is compiled. Skipped where numba's
+    internals are not the ones this relies on (written against numba 0.68).
     """
     import importlib.util
     import sys
