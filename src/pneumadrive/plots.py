@@ -11,8 +11,9 @@ if TYPE_CHECKING:  # Result.plot() calls these: a type here, no import at run ti
     from .params import Bench
     from .result import Result
 
-# a line of more samples than this is drawn through its envelope (see _thin)
-MAX_POINTS = 4000
+# a line of more samples than this is drawn through its envelope (see _thin): about
+# one bucket per pixel column of a figure 10 inches wide at 100 dpi
+MAX_POINTS = 1000
 
 
 def _thin(t: np.ndarray, y: np.ndarray, points: int = MAX_POINTS):
@@ -34,12 +35,45 @@ def _thin(t: np.ndarray, y: np.ndarray, points: int = MAX_POINTS):
     return t[idx], y[idx]
 
 
+# The per-run figures use plain signal names (no mathtext: its parser costs 0.15 s of a
+# run's first figure) and fixed margins (constrained layout measures every text twice:
+# 0.35 s of a figure of seven panels)
+def _margins(fig: Figure, title: str) -> None:
+    height = fig.get_figheight()
+    fig.subplots_adjust(left=0.085, right=0.985, bottom=0.5 / height, hspace=0.12,
+                        top=1.0 - (0.45 if title else 0.2) / height)
+    if title:
+        fig.suptitle(title, y=1.0 - 0.12 / height, va="top")
+
+
+def _time_grid(axes) -> None:
+    """Panels over one time axis: all take the lowest panel's time limits; the lowest
+    keeps its ticks and labels, the others draw its vertical grid lines as one collection
+    each and have no x ticks of their own (a panel's unseen tick objects cost 15 ms of
+    drawing; with matplotlib's sharex the panels would share one tick locator)."""
+    from matplotlib import rcParams
+    from matplotlib.ticker import NullLocator
+
+    for a in axes:
+        a.grid(True, lw=0.3)
+    lo = min(a.get_xlim()[0] for a in axes)
+    hi = max(a.get_xlim()[1] for a in axes)
+    for a in axes:
+        a.set_xlim(lo, hi)
+    xs = axes[-1].get_xticks()
+    xs = xs[(xs >= lo) & (xs <= hi)]
+    for a in axes[:-1]:
+        a.xaxis.set_major_locator(NullLocator())
+        a.vlines(xs, 0.0, 1.0, transform=a.get_xaxis_transform(), lw=0.3,
+                 color=rcParams["grid.color"], alpha=rcParams["grid.alpha"], zorder=0.5)
+
+
 def plot_drive(result: Result, bench: Bench, *, title: str = "") -> Figure:
     """Six panels of a drive run: position, velocity, pressures, valve commands and spools,
     the applied force against the stiction band of Eq. 13, and the friction mode."""
     t = result.t
-    fig = Figure(figsize=(10, 11), layout="constrained")
-    axes = fig.subplots(6, 1, sharex=True)
+    fig = Figure(figsize=(10, 11))
+    axes = fig.subplots(6, 1)  # one time axis: see _time_grid
     ax = axes[0]
     ax.plot(*_thin(t, 1e3 * result["y"]), color="C0")
     half = 1e3 * bench.cylinder.stroke / 2
@@ -49,23 +83,23 @@ def plot_drive(result: Result, bench: Bench, *, title: str = "") -> Figure:
     axes[1].plot(*_thin(t, 1e3 * result["v"]), color="C0")
     axes[1].set_ylabel("v [mm/s]")
     ax = axes[2]
-    ax.plot(*_thin(t, result["p_P"] / 1e5), label="$p_P$")
-    ax.plot(*_thin(t, result["p_N"] / 1e5), label="$p_N$")
+    ax.plot(*_thin(t, result["p_P"] / 1e5), label="p_P")
+    ax.plot(*_thin(t, result["p_N"] / 1e5), label="p_N")
     ax.set_ylabel("p [bar]")
     ax.legend(loc="upper right", ncol=2, fontsize="small")
     ax = axes[3]
-    ax.plot(*_thin(t, result["u_P"]), lw=0.8, label="$u_P$ command")
-    ax.plot(*_thin(t, result["u_N"]), lw=0.8, label="$u_N$ command")
-    ax.plot(*_thin(t, result["x_P"]), lw=0.8, ls="--", label="$u_P$ spool")
-    ax.plot(*_thin(t, result["x_N"]), lw=0.8, ls="--", label="$u_N$ spool")
+    ax.plot(*_thin(t, result["u_P"]), lw=0.8, label="u_P command")
+    ax.plot(*_thin(t, result["u_N"]), lw=0.8, label="u_N command")
+    ax.plot(*_thin(t, result["x_P"]), lw=0.8, ls="--", label="u_P spool")
+    ax.plot(*_thin(t, result["x_N"]), lw=0.8, ls="--", label="u_N spool")
     ax.set_ylabel("u [V]")
     ax.legend(loc="upper right", ncol=4, fontsize="small")
     ax = axes[4]
     fr = bench.friction
     ax.axhspan(-fr.static_force_neg, fr.static_force_pos, color="C2", alpha=0.15,
                label="stiction band (Eq. 13)")
-    ax.plot(*_thin(t, result["F_a"]), color="C3", lw=0.9, label="applied force $F_a$")
-    ax.plot(*_thin(t, result["F_f"]), color="k", lw=0.8, ls="--", label="dry friction $F_f$")
+    ax.plot(*_thin(t, result["F_a"]), color="C3", lw=0.9, label="applied force F_a")
+    ax.plot(*_thin(t, result["F_f"]), color="k", lw=0.8, ls="--", label="dry friction F_f")
     lim = 3 * max(fr.static_force_pos, fr.static_force_neg)
     lo, hi = np.min(result["F_a"]), np.max(result["F_a"])
     ax.set_ylim(max(lo, -lim) - 10, min(hi, lim) + 10)
@@ -76,16 +110,22 @@ def plot_drive(result: Result, bench: Bench, *, title: str = "") -> Figure:
     ax.set_yticks([-1, 0, 1], ["slip -", "stick", "slip +"])
     ax.set_ylim(-1.4, 1.4)
     ax.set_xlabel("t [s]")
-    for a in axes:
-        a.grid(True, lw=0.3)
     for e in result.events_of("breakaway+", "breakaway-"):
         axes[5].axvline(e.t, color="C3", lw=0.4, alpha=0.5)
-    if title:
-        fig.suptitle(title)
+    _time_grid(axes)
+    _margins(fig, title)
     return fig
 
 
-def plot_experiment(result: Result, *, title: str = "", metrics: dict | None = None) -> Figure:
+def _experiment_canvas():
+    """The empty figure and panels of :func:`plot_experiment` (45 ms to build: the
+    drawing process builds the next one while it waits for data)."""
+    fig = Figure(figsize=(10, 13))
+    return fig, fig.subplots(7, 1)  # one time axis: see _time_grid
+
+
+def plot_experiment(result: Result, *, title: str = "", metrics: dict | None = None,
+                    _canvas=None) -> Figure:
     """The panels of the paper's Fig. 9/10: position and desired position, position
     error, p_P and p_N with their desired values (while regulated), u_P and u_N, the
     friction force against the stiction band (Eq. 13), and the controller's mode.
@@ -97,19 +137,18 @@ def plot_experiment(result: Result, *, title: str = "", metrics: dict | None = N
         from .metrics import compute_metrics
 
         metrics = compute_metrics(result)
-    fig = Figure(figsize=(10, 13), layout="constrained")
-    axes = fig.subplots(7, 1, sharex=True)
+    fig, axes = _canvas if _canvas is not None else _experiment_canvas()
     ax = axes[0]
-    ax.plot(*_thin(t, 1e3 * result["y_d"]), color="0.4", lw=1.2, ls="--", label="$y_d$")
-    ax.plot(*_thin(t, 1e3 * result["y"]), color="C0", lw=1.0, label="$y$")
+    ax.plot(*_thin(t, 1e3 * result["y_d"]), color="0.4", lw=1.2, ls="--", label="y_d")
+    ax.plot(*_thin(t, 1e3 * result["y"]), color="C0", lw=1.0, label="y")
     ax.set_ylabel("position [mm]")
     ax.legend(loc="upper right", ncol=2, fontsize="small")
     ax = axes[1]
     if "y_meas" in result.signals and result.info.get("sensors", "ideal") != "ideal":
         ax.plot(*_thin(t, 1e3 * (result["y_meas"] - result["y_d"])), color="0.6", lw=0.5,
-                label="measured $y_m - y_d$")
+                label="measured y_meas - y_d")
     ax.plot(*_thin(t, 1e3 * (result["y"] - result["y_d"])), color="C0", lw=0.8,
-            label="true $y - y_d$")
+            label="true y - y_d")
     ax.axhline(0.0, color="0.5", lw=0.6)
     for i, run in enumerate(metrics.get("runaways", [])):
         ax.axvline(run["t"], color="C1", lw=1.5,
@@ -121,22 +160,22 @@ def plot_experiment(result: Result, *, title: str = "", metrics: dict | None = N
     regulated = result["ctrl_mode"] == 1
     for ax, name in ((axes[2], "p_P"), (axes[3], "p_N")):
         ax.plot(*_thin(t, result[name] / 1e5), color="C0" if name == "p_P" else "C1", lw=0.9,
-                label=f"${name[0]}_{name[2]}$")
+                label=name)
         ref = np.where(regulated, result[f"{name}_d"], np.nan) / 1e5  # drawn where regulated
         ax.plot(*_thin(t, ref), color="k", lw=1.0, ls="--",
-                label=f"${name[0]}_{name[2]}^d$ (held)")
-        ax.set_ylabel(f"${name[0]}_{name[2]}$ [bar]")
+                label=f"{name}_d (held)")
+        ax.set_ylabel(f"{name} [bar]")
         ax.legend(loc="upper right", ncol=2, fontsize="small")
     ax = axes[4]
-    ax.plot(*_thin(t, result["u_P"]), lw=0.7, label="$u_P$")
-    ax.plot(*_thin(t, result["u_N"]), lw=0.7, label="$u_N$")
+    ax.plot(*_thin(t, result["u_P"]), lw=0.7, label="u_P")
+    ax.plot(*_thin(t, result["u_N"]), lw=0.7, label="u_N")
     ax.set_ylabel("u [V]")
     ax.legend(loc="upper right", ncol=2, fontsize="small")
     ax = axes[5]
     lo, hi = result.info["stiction_band"]
     ax.axhspan(lo, hi, color="C2", alpha=0.15, label="stiction band (Eq. 13)")
-    ax.plot(*_thin(t, result["F_a"]), color="C3", lw=0.8, label="applied force $F_a$")
-    ax.plot(*_thin(t, result["F_f"]), color="k", lw=0.7, ls="--", label="dry friction $F_f$")
+    ax.plot(*_thin(t, result["F_a"]), color="C3", lw=0.8, label="applied force F_a")
+    ax.plot(*_thin(t, result["F_f"]), color="k", lw=0.7, ls="--", label="dry friction F_f")
     lim = 3 * max(abs(lo), abs(hi))
     ax.set_ylim(max(np.min(result["F_a"]), -lim) - 10, min(np.max(result["F_a"]), lim) + 10)
     ax.set_ylabel("force [N]")
@@ -151,11 +190,10 @@ def plot_experiment(result: Result, *, title: str = "", metrics: dict | None = N
     ax.legend(loc="upper right", ncol=2, fontsize="small")
     ax.set_xlabel("t [s]")
     for a in axes:
-        a.grid(True, lw=0.3)
         for slip in metrics.get("slip_events", []):
             a.axvline(slip["t"], color="C3", lw=0.5, alpha=0.35)
-    if title:
-        fig.suptitle(title)
+    _time_grid(axes)
+    _margins(fig, title)
     return fig
 
 
@@ -195,8 +233,8 @@ def plot_result(result: Result, *, title: str = "") -> Figure:
     t = result.t
     panels = [("y", 1e3, "y [mm]"), ("v", 1e3, "v [mm/s]"), (("p_P", "p_N"), 1e-5, "p [bar]"),
               (("u_P", "u_N"), 1.0, "u [V]"), ("mode", 1.0, "friction mode")]
-    fig = Figure(figsize=(10, 8), layout="constrained")
-    axes = fig.subplots(len(panels), 1, sharex=True)
+    fig = Figure(figsize=(10, 8))
+    axes = fig.subplots(len(panels), 1)  # one time axis: see _time_grid
     for ax, (names, scale, label) in zip(axes, panels):
         for name in (names,) if isinstance(names, str) else names:
             ax.plot(*_thin(t, scale * result[name]), lw=0.8, label=name)
@@ -204,6 +242,6 @@ def plot_result(result: Result, *, title: str = "") -> Figure:
         if not isinstance(names, str):
             ax.legend(loc="upper right", fontsize="small", ncol=2)
     axes[-1].set_xlabel("t [s]")
-    if title:
-        fig.suptitle(title)
+    _time_grid(axes)
+    _margins(fig, title)
     return fig
