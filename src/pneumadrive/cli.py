@@ -64,14 +64,32 @@ def _cmd_simulate(args) -> int:
     return 0
 
 
-def _write_experiment(exp, out: Path) -> list[Path]:
-    from .plots import plot_experiment
+def _atomic(path: Path, write) -> Path:
+    """``write(tmp)`` then rename into ``path``: a file is whole or not there."""
+    import os
 
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def _write_experiment(exp, out: Path, figures) -> list[Path]:
+    """The run's files in ``out``; its figure is queued on ``figures`` (written by
+    ``figures.finish()``)."""
     out.mkdir(parents=True, exist_ok=True)
-    paths = [exp.result.to_csv(out / "timeseries.csv"), exp.result.events_to_csv(out / "events.csv")]
+    scn = exp.scenario
+    # the figure first: a second process draws it while this one writes the rest
+    figure = figures.experiment(exp.result, out / "figure.png",
+                                title=f"{scn.name}: {scn.title}", metrics=exp.metrics)
+    paths = [_atomic(out / "timeseries.csv", exp.result.to_csv),
+             _atomic(out / "events.csv", exp.result.events_to_csv)]
     from ._version import __version__
 
-    scn = exp.scenario
     metrics = {"scenario": scn.name, **exp.metrics,
                "control_model_r2": exp.model.r2, "substeps": scn.substeps,
                # enough to run it again from this file alone (Scenario.from_dict)
@@ -79,12 +97,10 @@ def _write_experiment(exp, out: Path) -> list[Path]:
                        "substeps": scn.substeps,
                        "seed": None if scn.sensors.ideal else scn.sensors.seed,
                        "scenario": scn.to_dict()}}
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n", encoding="utf-8")
-    paths.append(out / "metrics.json")
-    fig = plot_experiment(exp.result, title=f"{exp.scenario.name}: {exp.scenario.title}",
-                          metrics=exp.metrics)
-    fig.savefig(out / "figure.png", dpi=100)
-    paths.append(out / "figure.png")
+    text = json.dumps(metrics, indent=2) + "\n"
+    paths.append(_atomic(out / "metrics.json",
+                         lambda p: p.write_text(text, encoding="utf-8")))
+    paths.append(figure)
     return paths
 
 
@@ -121,6 +137,13 @@ def _load(name: str, settings: dict):
 
 
 def _cmd_run(args) -> int:
+    from ._figures import Figures
+
+    with Figures() as figures:  # its process imports matplotlib while this one simulates
+        return _run(args, figures)
+
+
+def _run(args, figures) -> int:
     from .scenario import run_scenario
 
     scn = _with_sensors(_load(args.scenario, _settings(args.set)), args.sensors)
@@ -128,7 +151,8 @@ def _cmd_run(args) -> int:
         raise ParameterError(f"--seeds = {args.seeds}: must be >= 1")
     print(f"running {scn.name} ({scn.trajectory.end:g} s simulated)...", file=sys.stderr)
     exp = run_scenario(scn)
-    paths = _write_experiment(exp, Path(args.out))
+    paths = _write_experiment(exp, Path(args.out), figures)
+    figures.finish()
     m = exp.metrics
     print(f"{scn.name}: max dynamic error {1e3 * m['max_dynamic_error_measured_m']:.3f} mm, "
           f"mean static error {1e3 * m['mean_static_error_measured_m']:.3f} mm (measured; true "
@@ -163,6 +187,13 @@ def _with_sensors(scn, choice: str):
 
 
 def _cmd_compare(args) -> int:
+    from ._figures import Figures
+
+    with Figures(parallel=None if args.out else False) as figures:
+        return _compare(args, figures)
+
+
+def _compare(args, figures) -> int:
     from .scenario import run_scenario
 
     settings = _settings(args.set)
@@ -182,7 +213,8 @@ def _cmd_compare(args) -> int:
         experiments.append(exp)
         if args.out:
             tag = "" if len(choices) == 1 else ("-ideal" if scn.sensors.ideal else "-bench")
-            _write_experiment(exp, Path(args.out) / f"{scn.name}{tag}")
+            _write_experiment(exp, Path(args.out) / f"{scn.name}{tag}", figures)
+    figures.finish()
     if args.json:
         print(json.dumps([{"scenario": e.scenario.name, "metrics": e.metrics,
                            "paper": paper_values(e.scenario)} for e in experiments], indent=2))
@@ -362,7 +394,13 @@ def main(argv: list[str] | None = None) -> int:
         log.setLevel(logging.INFO)
     try:
         args = build_parser().parse_args(argv)
-        return args.func(args)
+        status = args.func(args)
+        # the interpreter's last garbage collection walks numba's whole object graph
+        # (0.15 s at exit); every file is closed by now, so leave those objects to exit
+        import gc
+
+        gc.freeze()
+        return status
     except (ParameterError, SimulationError) as exc:
         print(f"pneumadrive: error: {exc}", file=sys.stderr)
         return 2
