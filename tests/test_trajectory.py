@@ -65,3 +65,16 @@ def test_times_in_any_order_and_on_the_boundaries_give_each_time_its_value():
     assert table[0][t == 2.0][0] == 0.125 * tau**4 * (35 - 84 * tau + 70 * tau**2 - 20 * tau**3)
     assert table[0][t == 3.0][0] == 0.125 and table[1][t == 1.0][0] == 0.0
     assert traj.evaluate(np.zeros((2, 3))).shape == (4, 2, 3)
+
+
+def test_many_moves_on_a_grid_give_each_time_its_value():
+    """Thirty moves: each static stretch holds the last target until the next move
+    (filled once, so evaluate stays linear in samples plus moves)."""
+    moves = [Move(start=4.0 * k + 1.0, duration=2.0, target=0.1 * (-1) ** k) for k in range(30)]
+    traj = Trajectory(0.0, moves, end=121.0, max_speed=0.5, half_stroke=0.125)
+    t = np.arange(0, 121.0005, 0.01)
+    table = traj.evaluate(t)
+    pick = np.random.default_rng(2).integers(0, t.size, 400)
+    alone = np.array([traj.evaluate(float(t[i])) for i in pick]).T
+    np.testing.assert_array_equal(table[:, pick], alone)
+    assert np.all(table[0][(t > 119.0)] == 0.1 * (-1) ** 29)

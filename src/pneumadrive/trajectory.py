@@ -78,7 +78,8 @@ class Trajectory:
         """(y_d, v_d, a_d, j_d) at times t [s]: an array of shape (4,) + t.shape.
 
         Linear in the number of times plus the number of moves: each move fills only the
-        times inside it, found by bisection on the sorted times."""
+        times inside it and the rest until the next move, found by bisection on the sorted
+        times."""
         shape = np.shape(t)
         t = np.asarray(t, float).ravel()
         order = None
@@ -88,13 +89,14 @@ class Trajectory:
         out = np.zeros((4, t.size))
         out[0] = self.start_position
         y0 = self.start_position
-        for m in self.moves:
+        starts = [np.searchsorted(t, m.start, side="right") for m in self.moves] + [t.size]
+        for k, m in enumerate(self.moves):
             d = m.target - y0
             end = m.start + m.duration
-            # inside: m.start < t < end; after: t >= end
-            i0 = np.searchsorted(t, m.start, side="right")
+            # inside: m.start < t < end; after: t >= end, until the next move begins
+            i0 = starts[k]
             i1 = np.searchsorted(t, end, side="left")
-            out[0][i1:] = m.target
+            out[0][i1:max(i1, starts[k + 1])] = m.target
             tau = (t[i0:i1] - m.start) / m.duration
             out[0][i0:i1] = y0 + d * tau**4 * (35 - 84 * tau + 70 * tau**2 - 20 * tau**3)
             out[1][i0:i1] = d / m.duration * tau**3 * (140 - 420 * tau + 420 * tau**2
