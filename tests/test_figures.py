@@ -61,3 +61,22 @@ def test_result_npz_round_trip(experiment, tmp_path):
     assert np.array_equal(q.t, r.t) and q.events == r.events
     assert q.sample_time == r.sample_time
     assert q.info["stiction_band"] == list(r.info["stiction_band"])
+
+
+def test_a_thinned_result_keeps_every_extreme():
+    t = np.arange(400_001) * 1e-3
+    y = np.sin(t)
+    y[123_457] = 9.0
+    e = np.zeros_like(t)
+    e[300_001] = -3.0  # an extreme of an array that is not a signal
+    r = pn.Result(t=t, signals={"y": y, "z": np.cos(t)}, units={"y": "m", "z": "m"})
+    th = r.thinned(1000, also=(e,))
+    assert th.t.size <= 6 * 1000 + 500 and np.all(np.diff(th.t) > 0)
+    assert th["y"].max() == 9.0 and t[300_001] in th.t
+    size = -(-t.size // 1000)
+    for k in (0, 99, 500, t.size // size - 1):
+        for name in ("y", "z"):
+            block = r[name][k * size:(k + 1) * size]
+            assert block.min() in th[name] and block.max() in th[name]
+    short = r.between(0, 1.0)
+    assert short.thinned(1000) is short

@@ -118,15 +118,18 @@ if not os.environ.get("NUMBA_CACHE_DIR"):
     _prune(numba.config.CACHE_DIR)
 
 
-def kernel(fn=None, *, inline: bool = False):
+def kernel(fn=None, *, inline: bool = False, nogil: bool = False):
     """Compile ``fn`` as a cached nopython kernel.
 
     ``inline=True`` inlines it into its callers at numba's level, which removes the
     reference counting of the arrays it is passed: for the once-per-step functions.
+    ``nogil=True`` releases the GIL while it runs, so that threads can run it at once.
     """
     options = {"cache": True, "error_model": "numpy"}
     if inline:
         options["inline"] = "always"
+    if nogil:
+        options["nogil"] = True
     if fn is None:
         return lambda f: njit(**options)(f)
     return njit(**options)(fn)

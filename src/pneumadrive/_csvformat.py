@@ -90,7 +90,7 @@ def _decimal(ax):
     return m, X, True
 
 
-@kernel
+@kernel(nogil=True)  # threads format blocks at once (Result.to_csv)
 def _format_rows(rows, buf):
     """Each row of ``rows`` as a CSV line: every value ``'%.10g' % x``, comma separated,
     CRLF ended; the bytes written, or -1 where a value is outside the exact path.

@@ -76,7 +76,10 @@ class Figures:
         """Queue the figure of an experiment (plots.plot_experiment) to ``path``."""
         path = Path(path).resolve()
         data = Path(self._tmp.name) / f"result-{len(self._queued)}.npz"
-        result.to_npz(data)
+        # a long run is drawn from a copy keeping every bucket's extremes (Result.thinned)
+        extra = tuple(result[a] - result["y_d"] for a in ("y", "y_meas")
+                      if a in result.signals and "y_d" in result.signals)
+        result.thinned(2000, also=extra).to_npz(data)
         job = (data, path, title, metrics, dpi)
         self._queued.append(job)
         if self._proc is not None:

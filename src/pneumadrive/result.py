@@ -86,6 +86,30 @@ class Result:
                       units=dict(self.units), events=[e for e in self.events if lo <= e.t <= hi],
                       sample_time=self.sample_time, info=dict(self.info))
 
+    def thinned(self, points: int = 1000, *, also: tuple[np.ndarray, ...] = ()) -> "Result":
+        """A copy of at most about ``2 points`` samples a signal that draws like this one:
+        in each of ``points`` buckets of consecutive samples, the samples where any signal
+        (or any array of ``also``, e.g. an error y - y_d) has its lowest or its highest
+        value, in time order. A figure of a long run is drawn from it: every spike and
+        every extreme is kept. A Result of up to ``8 points`` samples is returned as is."""
+        n = self.t.size
+        if n <= 8 * points:
+            return self
+        size = -(-n // points)
+        whole = n // size * size
+        start = np.arange(whole // size) * size
+        keep = np.zeros(n, bool)
+        keep[whole:] = True
+        for y in (*self.signals.values(), *also):
+            blocks = np.asarray(y)[:whole].reshape(-1, size)
+            keep[start + blocks.argmin(axis=1)] = True  # a NaN is kept as an extreme
+            keep[start + blocks.argmax(axis=1)] = True
+        keep[0] = keep[-1] = True
+        idx = np.flatnonzero(keep)
+        return Result(t=self.t[idx], signals={k: v[idx] for k, v in self.signals.items()},
+                      units=dict(self.units), events=list(self.events),
+                      sample_time=self.sample_time, info={**self.info, "thinned": True})
+
     # --- into the tools users already have (each imported when first called) ---
 
     def to_pandas(self):
@@ -147,21 +171,39 @@ class Result:
         path = Path(path)
         names = self.names
         header = ",".join(["t [s]"] + [f"{n} [{self.units[n]}]" for n in names])
+        import os
+        from collections import deque
+        from concurrent.futures import ThreadPoolExecutor
+
         from ._csvformat import format_rows
 
         columns = [self.t] + [self.signals[n] for n in names]
+        n = self.t.size
+        block = 20_000  # rows: a long run never holds its whole table twice
+
+        def lines(i: int) -> bytes:
+            # each value '%.10g', formatted by compiled code (the bytes numpy.savetxt wrote)
+            stop = min(i + block, n)
+            rows = np.empty((stop - i, len(columns)))
+            for j, c in enumerate(columns):
+                rows[:, j] = c[i:stop]
+            return format_rows(rows)
+
         with path.open("wb") as handle:
             handle.write(header.encode("utf-8") + b"\r\n")
-            # in blocks of rows, so that a long run never holds its whole table twice;
-            # each value '%.10g', formatted by compiled code (the bytes numpy.savetxt wrote)
-            block = 20_000
-            rows = np.empty((min(block, self.t.size), len(columns)))
-            for i in range(0, self.t.size, block):
-                stop = min(i + block, self.t.size)
-                part = rows[:stop - i]
-                for j, c in enumerate(columns):
-                    part[:, j] = c[i:stop]
-                handle.write(format_rows(part))
+            starts = range(0, n, block)
+            if len(starts) < 3 or (os.cpu_count() or 1) < 2:
+                for i in starts:
+                    handle.write(lines(i))
+            else:  # two blocks formatted at once (the kernel releases the GIL), in order
+                with ThreadPoolExecutor(2) as pool:
+                    pending: deque = deque()
+                    for i in starts:
+                        pending.append(pool.submit(lines, i))
+                        if len(pending) > 2:
+                            handle.write(pending.popleft().result())
+                    while pending:
+                        handle.write(pending.popleft().result())
         return path
 
     def to_npz(self, path: str | Path) -> Path:
