@@ -5,6 +5,7 @@ import shutil
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import pneumadrive as pd
@@ -192,3 +193,26 @@ def test_metrics_json_holds_what_runs_it_again(tmp_path):
     again = pd.run_scenario(pd.Scenario.from_dict(saved["run"]["scenario"])).metrics
     assert again["max_dynamic_error_m"] == saved["max_dynamic_error_m"]
     assert again["mean_static_error_m"] == saved["mean_static_error_m"]
+
+
+def test_run_writes_the_time_series_in_every_format_asked_for(tmp_path):
+    assert main(["run", "paper-fig10", "--sensors", "ideal", "--format", "npz,csv,parquet",
+                 "--out", str(tmp_path)]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "events.csv", "figure.png", "metrics.json", "timeseries.csv", "timeseries.npz",
+        "timeseries.parquet"]
+    npz = pd.Result.from_npz(tmp_path / "timeseries.npz")
+    parquet = pd.Result.from_parquet(tmp_path / "timeseries.parquet")
+    table = np.loadtxt(tmp_path / "timeseries.csv", delimiter=",", skiprows=1)
+    for i, name in enumerate(npz.names, start=1):
+        assert np.array_equal(npz[name], parquet[name])
+        np.testing.assert_allclose(table[:, i], npz[name], rtol=1e-9, atol=1e-300)
+    assert parquet.units == npz.units and parquet.events == npz.events
+
+
+def test_an_unknown_format_is_refused_before_anything_runs(tmp_path, capsys):
+    assert main(["run", "paper-fig10", "--format", "csv,xls", "--out",
+                 str(tmp_path / "x")]) == 2
+    assert "--format 'csv,xls': expected one or more of csv, npz, parquet" in \
+        capsys.readouterr().err
+    assert not (tmp_path / "x").exists()

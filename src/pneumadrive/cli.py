@@ -78,7 +78,26 @@ def _atomic(path: Path, write) -> Path:
     return path
 
 
-def _write_experiment(exp, out: Path, figures) -> list[Path]:
+FORMATS = ("csv", "npz", "parquet")
+
+
+def _formats(text: str) -> tuple[str, ...]:
+    """--format csv,npz,parquet: the time series' files, checked before anything runs."""
+    kinds = tuple(dict.fromkeys(k.strip() for k in text.split(",") if k.strip()))
+    bad = [k for k in kinds if k not in FORMATS]
+    if bad or not kinds:
+        raise ParameterError(f"--format {text!r}: expected one or more of "
+                             f"{', '.join(FORMATS)}, comma separated")
+    if "parquet" in kinds:
+        try:
+            import pyarrow.parquet  # noqa: F401
+        except ImportError:
+            raise ParameterError("--format parquet: needs pyarrow (pip install "
+                                 "'pneumadrive[campaign]')") from None
+    return kinds
+
+
+def _write_experiment(exp, out: Path, figures, formats=("csv",)) -> list[Path]:
     """The run's files in ``out``; its figure is queued on ``figures`` (written by
     ``figures.finish()``)."""
     out.mkdir(parents=True, exist_ok=True)
@@ -86,8 +105,10 @@ def _write_experiment(exp, out: Path, figures) -> list[Path]:
     # the figure first: a second process draws it while this one writes the rest
     figure = figures.experiment(exp.result, out / "figure.png",
                                 title=f"{scn.name}: {scn.title}", metrics=exp.metrics)
-    paths = [_atomic(out / "timeseries.csv", exp.result.to_csv),
-             _atomic(out / "events.csv", exp.result.events_to_csv)]
+    writers = {"csv": exp.result.to_csv, "npz": exp.result.to_npz,
+               "parquet": exp.result.to_parquet}
+    paths = [_atomic(out / f"timeseries.{kind}", writers[kind]) for kind in formats]
+    paths.append(_atomic(out / "events.csv", exp.result.events_to_csv))
     from ._version import __version__
 
     metrics = {"scenario": scn.name, **exp.metrics,
@@ -149,9 +170,10 @@ def _run(args, figures) -> int:
     scn = _with_sensors(_load(args.scenario, _settings(args.set)), args.sensors)
     if args.seeds < 1:
         raise ParameterError(f"--seeds = {args.seeds}: must be >= 1")
+    formats = _formats(args.format)
     print(f"running {scn.name} ({scn.trajectory.end:g} s simulated)...", file=sys.stderr)
     exp = run_scenario(scn)
-    paths = _write_experiment(exp, Path(args.out), figures)
+    paths = _write_experiment(exp, Path(args.out), figures, formats)
     figures.finish()
     m = exp.metrics
     print(f"{scn.name}: max dynamic error {1e3 * m['max_dynamic_error_measured_m']:.3f} mm, "
@@ -197,6 +219,7 @@ def _compare(args, figures) -> int:
     from .scenario import run_scenario
 
     settings = _settings(args.set)
+    formats = _formats(args.format)
     loaded = [_load(s, settings) for s in args.scenarios]  # all refused before any runs
     names = [s.name for s in loaded]
     twice = sorted({n for n in names if names.count(n) > 1})
@@ -213,7 +236,7 @@ def _compare(args, figures) -> int:
         experiments.append(exp)
         if args.out:
             tag = "" if len(choices) == 1 else ("-ideal" if scn.sensors.ideal else "-bench")
-            _write_experiment(exp, Path(args.out) / f"{scn.name}{tag}", figures)
+            _write_experiment(exp, Path(args.out) / f"{scn.name}{tag}", figures, formats)
     figures.finish()
     if args.json:
         print(json.dumps([{"scenario": e.scenario.name, "metrics": e.metrics,
@@ -223,7 +246,9 @@ def _compare(args, figures) -> int:
     else:
         print(comparison_table(experiments))
         if args.out:
-            print(f"wrote {args.out}/<scenario>/{{timeseries.csv, events.csv, metrics.json, figure.png}}")
+            files = ", ".join([f"timeseries.{k}" for k in formats]
+                              + ["events.csv", "metrics.json", "figure.png"])
+            print(f"wrote {args.out}/<scenario>/{{{files}}}")
     return 0
 
 
@@ -333,6 +358,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="run N noise seeds and report the metrics' spread (seeds.json)")
     run.add_argument("--set", action="append", metavar="NAME=VALUE",
                      help="change a dotted parameter, e.g. friction.static_force_pos=\"140 N\"")
+    run.add_argument("--format", default="csv", help="the time series' files: csv, npz, "
+                     "parquet, or several comma separated (default csv)")
     run.set_defaults(func=_cmd_run)
     cmp_ = sub.add_parser("compare", help="run scenarios and print one table with the paper's values")
     cmp_.add_argument("scenarios", nargs="+", help="scenario files or built-in names")
@@ -345,6 +372,8 @@ def build_parser() -> argparse.ArgumentParser:
                       "bench results side by side")
     cmp_.add_argument("--set", action="append", metavar="NAME=VALUE",
                       help="change a dotted parameter in every scenario")
+    cmp_.add_argument("--format", default="csv", help="with --out, the time series' files: "
+                      "csv, npz, parquet, or several comma separated (default csv)")
     cmp_.set_defaults(func=_cmd_compare)
     sw = sub.add_parser("sweep", help="a campaign over parameters and noise seeds: runs.csv, "
                         "runs.parquet, summary.csv")

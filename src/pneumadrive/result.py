@@ -28,8 +28,9 @@ def _need(module: str, what: str):
     try:
         return import_module(module)
     except ImportError:
+        extra = "campaign" if module.startswith("pyarrow") else "interop"
         raise ImportError(f"Result.{what}: needs {module} (pip install "
-                          "'pneumadrive[interop]')") from None
+                          f"'pneumadrive[{extra}]')") from None
 
 
 def _plain(value):
@@ -231,6 +232,41 @@ class Result:
             signals = {n: data[f"signal_{i}"] for i, n in enumerate(meta["signals"])}
             t = data["t"]
         return cls(t=t, signals=signals, units=meta["units"],
+                   events=[Event(float(a), str(b)) for a, b in meta["events"]],
+                   sample_time=float(meta["sample_time"]), info=meta["info"])
+
+    def to_parquet(self, path: str | Path) -> Path:
+        """Write ``t`` and every signal as Parquet columns (float64, each with its unit as
+        field metadata), the events, sample time and info as the file's metadata (the
+        ``campaign`` extra: pyarrow)."""
+        import json
+
+        pa = _need("pyarrow", "to_parquet")
+        pq = _need("pyarrow.parquet", "to_parquet")
+        fields = [pa.field("t", pa.float64(), metadata={"unit": "s"})] + [
+            pa.field(n, pa.array(v[:0]).type, metadata={"unit": self.units[n]})
+            for n, v in self.signals.items()]
+        meta = {"events": [[e.t, e.kind] for e in self.events],
+                "sample_time": self.sample_time, "info": self.info}
+        table = pa.table([self.t, *self.signals.values()],
+                         schema=pa.schema(fields, metadata={
+                             "pneumadrive": json.dumps(meta, default=_plain)}))
+        path = Path(path)
+        pq.write_table(table, path)
+        return path
+
+    @classmethod
+    def from_parquet(cls, path: str | Path) -> "Result":
+        """The Result that :meth:`to_parquet` wrote."""
+        import json
+
+        pq = _need("pyarrow.parquet", "from_parquet")
+        table = pq.read_table(Path(path))
+        meta = json.loads(table.schema.metadata[b"pneumadrive"])
+        names = [n for n in table.column_names if n != "t"]
+        units = {n: table.schema.field(n).metadata[b"unit"].decode() for n in names}
+        return cls(t=table.column("t").to_numpy(),
+                   signals={n: table.column(n).to_numpy() for n in names}, units=units,
                    events=[Event(float(a), str(b)) for a, b in meta["events"]],
                    sample_time=float(meta["sample_time"]), info=meta["info"])
 
