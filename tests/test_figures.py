@@ -80,3 +80,22 @@ def test_a_thinned_result_keeps_every_extreme():
             assert block.min() in th[name] and block.max() in th[name]
     short = r.between(0, 1.0)
     assert short.thinned(1000) is short
+
+
+def test_on_a_first_run_the_drawing_process_compiles_the_small_kernels(tmp_path):
+    """With an empty cache folder, _compile_small_kernels writes the cache entries of the
+    CSV writer and the metrics' kernels; with them there, it does not import numba."""
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in __import__("os").environ.items() if k != "NUMBA_CACHE_DIR"}
+    env["XDG_CACHE_HOME"] = str(tmp_path)
+    code = ("import sys; from pneumadrive._figures import _compile_small_kernels as c; c(); "
+            "print('numba' in sys.modules)")
+    first = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                           text=True, timeout=300, check=True).stdout.split()
+    again = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                           text=True, timeout=300, check=True).stdout.split()
+    names = {p.name.split("-")[0] for p in tmp_path.glob("**/*.nbi")}
+    assert {"_csvformat._format_rows", "metrics._statistics", "metrics._bursts"} <= names
+    assert first == ["True"] and again == ["False"]

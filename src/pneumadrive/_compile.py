@@ -10,7 +10,6 @@ set ``NUMBA_CACHE_DIR``): any change to any kernel starts a fresh cache. Caches 
 versions left unused for 30 days are removed.
 """
 
-import hashlib
 import os
 import warnings
 from pathlib import Path
@@ -18,34 +17,7 @@ from pathlib import Path
 import numba
 from numba import njit
 
-
-def _writable(folder: Path) -> bool:
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        probe = folder / f".probe-{os.getpid()}"
-        probe.write_bytes(b"")
-        probe.unlink()
-        return True
-    except OSError:
-        return False
-
-
-def _cache_dir() -> str:
-    digest = hashlib.sha256()
-    root = Path(__file__).parent
-    for path in sorted(root.rglob("*.py")):
-        digest.update(path.relative_to(root).as_posix().encode())
-        digest.update(path.read_bytes())
-    name = f"numba-{digest.hexdigest()[:16]}"
-    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "pneumadrive"
-    if _writable(base / name):
-        return str(base / name)
-    import tempfile
-
-    fallback = Path(tempfile.gettempdir()) / f"pneumadrive-{os.getuid() if hasattr(os, 'getuid') else 'user'}"
-    warnings.warn(f"{base} cannot be written: the compiled kernels are cached in {fallback} "
-                  "instead (set XDG_CACHE_HOME or NUMBA_CACHE_DIR to choose)", stacklevel=2)
-    return str(fallback / name)
+from ._cachepath import cache_dir as _cache_dir
 
 
 def _prune(current: str, max_age_days: float = 30.0) -> None:

@@ -140,6 +140,30 @@ def _plain(value):
     return plain(value)
 
 
+# the kernels a run calls after its closed loop: on a first run (an empty cache), the
+# drawing process compiles them while the first one compiles the loop (6 to 9 s), and the
+# first one then loads them from the cache instead of compiling them (2.5 to 3 s)
+_SMALL = ("_csvformat._format_rows", "metrics._statistics", "metrics._bursts")
+
+
+def _compile_small_kernels() -> None:
+    from ._cachepath import cache_dir
+
+    folder = Path(cache_dir())
+    if all(any(folder.glob(f"**/{name}-*.nbi")) for name in _SMALL):
+        return  # the usual case: nothing to compile, numba is never imported here
+    import numpy as np
+
+    from . import _compile  # noqa: F401  (numba, configured as the first process has it)
+    from ._csvformat import _format_rows
+    from .metrics import _bursts, _statistics
+
+    x = np.zeros(4)
+    _format_rows(np.zeros((2, 3)), np.empty(128, np.uint8))
+    _statistics(x, x, x, x, x, x, x, x, np.zeros((1, 2), np.int64), 0, 1, 0.0, 1.0)
+    _bursts(x, 0, 4, 1.0, 1, 1)
+
+
 def main() -> int:
     """The drawing process: import matplotlib at once, then draw what stdin asks for."""
     import matplotlib  # noqa: F401
@@ -148,6 +172,7 @@ def main() -> int:
     from . import plots  # matplotlib.figure: the import that takes the time
 
     canvas = plots._experiment_canvas()  # built while the first process computes
+    _compile_small_kernels()
 
     for line in sys.stdin:
         job = json.loads(line)

@@ -424,11 +424,12 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
         status = args.func(args)
-        # the interpreter's last garbage collection walks numba's whole object graph
-        # (0.15 s at exit); every file is closed by now, so leave those objects to exit
-        import gc
+        if argv is None:  # the program itself, about to exit (not a call from Python)
+            # the interpreter's last garbage collection walks numba's whole object graph
+            # (0.15 s at exit); every file is closed by now, so leave those objects be
+            import gc
 
-        gc.freeze()
+            gc.freeze()
         return status
     except (ParameterError, SimulationError) as exc:
         print(f"pneumadrive: error: {exc}", file=sys.stderr)

@@ -263,7 +263,7 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
             loop = loop_module(friction, flow, spec.law, spec.supervisor)
             if not is_cached(loop, "run_closed_loop"):
                 _log.info("compiling the closed loop for friction=%s, flow=%s, law=%s, "
-                          "supervisor=%s (first run only, about 6 s)", friction.name,
+                          "supervisor=%s (first run only, about 10 s)", friction.name,
                           flow.name, spec.law.name, spec.supervisor.name)
             status, k = loop.run_closed_loop(P, T, x, D, spec.model, spec.gains, spec.memory,
                                              spec.constants, spec.state, S, SM, noise, ref,
