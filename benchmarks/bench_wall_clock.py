@@ -7,7 +7,8 @@ clock and the child's own peak resident memory (``os.wait4``):
 - warm ``pneumadrive run paper-fig10 --out DIR`` (time series, metrics and figure);
 - the same on an empty kernel cache (a fresh ``XDG_CACHE_HOME``), the first run;
 - 400 s and 4000 s of paper-fig10 (a scenario file repeating its moves every 40 s), warm,
-  with their linearity: wall(4000 s) / (10 wall(400 s));
+  with their linearity: the wall time a simulated second adds from 40 to 400 s and from
+  400 to 4000 s (equal if the cost is linear, a fixed start-up cost apart);
 - the 40 s kernel at the scenario's step with the bench chain, in process, median of 5.
 
 Python's bytecode is kept (``PYTHONDONTWRITEBYTECODE`` unset), as in an installation.
@@ -201,8 +202,11 @@ def main() -> int:
             bw, bp = base[key]
             line += f" {bw:>9.3f} {bp:>8.0f} {bw / wall if 'real time' not in key else wall / bw:>6.2f}"
         print(line)
+    w40 = this["warm run paper-fig10 [s]"][0]
     w400, w4000 = this["400 s run [s]"][0], this["4000 s run [s]"][0]
-    print(f"linearity: wall(4000 s) / (10 x wall(400 s)) = {w4000 / (10 * w400):.3f}")
+    near, far = (w400 - w40) / 360.0, (w4000 - w400) / 3600.0
+    print(f"linearity: a simulated second adds {1e3 * near:.2f} ms from 40 to 400 s, "
+          f"{1e3 * far:.2f} ms from 400 to 4000 s (ratio {far / near:.2f})")
     return 0
 
 
