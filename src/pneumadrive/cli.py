@@ -27,6 +27,8 @@ def _bench(path: str | None):
 
 
 def _cmd_simulate(args) -> int:
+    import math
+
     import numpy as np
 
     from .plots import plot_drive
@@ -36,6 +38,8 @@ def _cmd_simulate(args) -> int:
     if not args.duration > 0:
         raise ParameterError(f"--duration = {args.duration:g} s: must be > 0")
     out = Path(args.out)
+    if not math.isfinite(args.duration) or args.duration > 1e6:
+        raise ParameterError(f"--duration = {args.duration:g} s: allowed range (0, 1e6] s")
     # open-loop demonstration: a slow push-pull sine from balanced pressures; the
     # carriage breaks away, slips and sticks at every half period
     c = bench.cylinder
@@ -47,15 +51,18 @@ def _cmd_simulate(args) -> int:
         u = amplitude * np.sin(2 * np.pi * freq * t)
         return u, -u
 
-    result = simulate(bench, commands, duration=args.duration, sample_time=args.sample_time,
-                      substeps=args.substeps,
-                      initial=InitialState(pressure_p=p_p, pressure_n=min(p_n, 7e5)))
-    out.mkdir(parents=True, exist_ok=True)
-    result.to_csv(out / "timeseries.csv")
-    result.events_to_csv(out / "events.csv")
-    fig = plot_drive(result, bench, title=f"Open loop: u_P = -u_N = {amplitude:g} V sin(2 pi "
-                     f"{freq:g} Hz t)")
-    fig.savefig(out / "simulation.png", dpi=110)
+    from ._outfolder import OutputFolder
+
+    folder = OutputFolder(args.out, overwrite=args.overwrite)  # checked before running
+    with folder as tmp:
+        result = simulate(bench, commands, duration=args.duration,
+                          sample_time=args.sample_time, substeps=args.substeps,
+                          initial=InitialState(pressure_p=p_p, pressure_n=min(p_n, 7e5)))
+        result.to_csv(tmp / "timeseries.csv")
+        result.events_to_csv(tmp / "events.csv")
+        fig = plot_drive(result, bench, title=f"Open loop: u_P = -u_N = {amplitude:g} V "
+                         f"sin(2 pi {freq:g} Hz t)")
+        fig.savefig(tmp / "simulation.png", dpi=110)
     kinds = [e.kind for e in result.events]
     summary = {k: kinds.count(k) for k in sorted(set(kinds))}
     print(f"simulated {args.duration:g} s at Ts = {args.sample_time * 1e3:g} ms: "
@@ -165,35 +172,41 @@ def _cmd_run(args) -> int:
 
 
 def _run(args, figures) -> int:
+    from ._outfolder import OutputFolder
     from .scenario import run_scenario
 
     scn = _with_sensors(_load(args.scenario, _settings(args.set)), args.sensors)
     if args.seeds < 1:
         raise ParameterError(f"--seeds = {args.seeds}: must be >= 1")
+    if args.seeds > 1 and scn.sensors.ideal:
+        raise ParameterError("--seeds: the scenario's sensors are ideal (no noise to seed)")
     formats = _formats(args.format)
-    print(f"running {scn.name} ({scn.trajectory.end:g} s simulated)...", file=sys.stderr)
-    exp = run_scenario(scn)
-    paths = _write_experiment(exp, Path(args.out), figures, formats)
-    figures.finish()
-    m = exp.metrics
+    folder = OutputFolder(args.out, overwrite=args.overwrite)  # checked before running
+    with folder as tmp:
+        print(f"running {scn.name} ({scn.trajectory.end:g} s simulated)...", file=sys.stderr)
+        exp = run_scenario(scn)
+        paths = _write_experiment(exp, tmp, figures, formats)
+        figures.finish()
+        m = exp.metrics
+        spread = None
+        if args.seeds > 1:
+            runs = [m]
+            for i in range(1, args.seeds):
+                seed = scn.sensors.seed + i
+                print(f"[{i + 1}/{args.seeds}] seed {seed}", file=sys.stderr)
+                runs.append(run_scenario(scn.with_sensors(scn.sensors.with_seed(seed))).metrics)
+            spread = seed_spread(runs)
+            paths.append(_atomic(tmp / "seeds.json", lambda p: p.write_text(json.dumps(
+                {"seeds": [scn.sensors.seed + i for i in range(args.seeds)], "spread": spread},
+                indent=2) + "\n", encoding="utf-8")))
+    paths = [folder.final(p) for p in paths]
     print(f"{scn.name}: max dynamic error {1e3 * m['max_dynamic_error_measured_m']:.3f} mm, "
           f"mean static error {1e3 * m['mean_static_error_measured_m']:.3f} mm (measured; true "
           f"{1e3 * m['max_dynamic_error_m']:.3f}, {1e3 * m['mean_static_error_m']:.3f} mm), "
           f"{len(m['slip_events'])} slip events in static phases "
           f"({len(m['slip_events_after_switch'])} while held), {len(m['runaways'])} runaways; "
           f"wrote {', '.join(str(p) for p in paths)}")
-    if args.seeds > 1:
-        if scn.sensors.ideal:
-            raise ParameterError("--seeds: the scenario's sensors are ideal (no noise to seed)")
-        runs = [m]
-        for i in range(1, args.seeds):
-            seed = scn.sensors.seed + i
-            print(f"[{i + 1}/{args.seeds}] seed {seed}", file=sys.stderr)
-            runs.append(run_scenario(scn.with_sensors(scn.sensors.with_seed(seed))).metrics)
-        spread = seed_spread(runs)
-        (Path(args.out) / "seeds.json").write_text(json.dumps(
-            {"seeds": [scn.sensors.seed + i for i in range(args.seeds)], "spread": spread},
-            indent=2) + "\n", encoding="utf-8")
+    if spread is not None:
         print(spread_table(spread, args.seeds))
     return 0
 
@@ -216,6 +229,9 @@ def _cmd_compare(args) -> int:
 
 
 def _compare(args, figures) -> int:
+    from contextlib import nullcontext
+
+    from ._outfolder import OutputFolder
     from .scenario import run_scenario
 
     settings = _settings(args.set)
@@ -228,16 +244,18 @@ def _compare(args, figures) -> int:
                              "own folder)")
     choices = ("ideal", "bench") if args.sensors == "both" else (args.sensors,)
     scenarios = [_with_sensors(s, c) for s in loaded for c in choices]
+    folder = OutputFolder(args.out, overwrite=args.overwrite) if args.out else None
     experiments = []
-    for i, scn in enumerate(scenarios, 1):
-        print(f"[{i}/{len(scenarios)}] running {scn.name} ({scn.trajectory.end:g} s simulated)",
-              file=sys.stderr)
-        exp = run_scenario(scn)
-        experiments.append(exp)
-        if args.out:
-            tag = "" if len(choices) == 1 else ("-ideal" if scn.sensors.ideal else "-bench")
-            _write_experiment(exp, Path(args.out) / f"{scn.name}{tag}", figures, formats)
-    figures.finish()
+    with folder if folder is not None else nullcontext() as tmp:
+        for i, scn in enumerate(scenarios, 1):
+            print(f"[{i}/{len(scenarios)}] running {scn.name} ({scn.trajectory.end:g} s "
+                  "simulated)", file=sys.stderr)
+            exp = run_scenario(scn)
+            experiments.append(exp)
+            if tmp is not None:
+                tag = "" if len(choices) == 1 else ("-ideal" if scn.sensors.ideal else "-bench")
+                _write_experiment(exp, tmp / f"{scn.name}{tag}", figures, formats)
+        figures.finish()
     if args.json:
         print(json.dumps([{"scenario": e.scenario.name, "metrics": e.metrics,
                            "paper": paper_values(e.scenario)} for e in experiments], indent=2))
@@ -262,15 +280,19 @@ def _cmd_identify(args) -> int:
     if args.map:
         path = Path(args.map).resolve()
         bench = dataclasses.replace(bench, flow=dataclasses.replace(bench.flow, map_file=str(path)))
+    from ._outfolder import OutputFolder
+
+    folder = OutputFolder(args.out, overwrite=args.overwrite)  # checked before running
     model, data = identify(bench)
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     result = {"degree": len(model.phi) - 1, "pressure_domain_pa": [model.p_low, model.p_high],
               "variable": "s = (p - p_low) / (p_high - p_low)", "r2": model.r2,
               "phi_kg_s": model.phi.tolist(), "psi_pos_kg_s_v": model.psi_pos.tolist(),
               "psi_neg_kg_s_v": model.psi_neg.tolist()}
-    (out / "control_model.json").write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
-    plot_identification(model, data).savefig(out / "identification.png", dpi=100)
+    with folder as tmp:
+        (tmp / "control_model.json").write_text(json.dumps(result, indent=2) + "\n",
+                                                encoding="utf-8")
+        plot_identification(model, data).savefig(tmp / "identification.png", dpi=100)
     r2 = ", ".join(f"{k} {v:.4f}" for k, v in model.r2.items())
     print(f"control model identified: R^2 {r2}; wrote {out / 'control_model.json'}, "
           f"{out / 'identification.png'}")
@@ -337,6 +359,10 @@ def _cmd_warmup(args) -> int:
     return 0
 
 
+_OVERWRITE = ("replace the --out folder whole if it holds an earlier run (refused without "
+              "it; never if it holds other files)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="pneumadrive", description="Electropneumatic servo drive with true "
                      "stick-slip: simulation, control and the paper's experiments.")
@@ -348,6 +374,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--amplitude", type=float, default=1.0, help="command amplitude [V] (default 1)")
     sim.add_argument("--sample-time", type=float, default=1e-3, help="Ts [s] (default 0.001)")
     sim.add_argument("--substeps", type=int, default=2, help="integration steps per sample (default 2)")
+    sim.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
     sim.set_defaults(func=_cmd_simulate)
     run = sub.add_parser("run", help="run a scenario: time series, metrics.json, figure")
     run.add_argument("scenario", help="a scenario file, or a built-in name (paper-fig9, paper-fig10)")
@@ -360,6 +387,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="change a dotted parameter, e.g. friction.static_force_pos=\"140 N\"")
     run.add_argument("--format", default="csv", help="the time series' files: csv, npz, "
                      "parquet, or several comma separated (default csv)")
+    run.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
     run.set_defaults(func=_cmd_run)
     cmp_ = sub.add_parser("compare", help="run scenarios and print one table with the paper's values")
     cmp_.add_argument("scenarios", nargs="+", help="scenario files or built-in names")
@@ -374,6 +402,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="change a dotted parameter in every scenario")
     cmp_.add_argument("--format", default="csv", help="with --out, the time series' files: "
                       "csv, npz, parquet, or several comma separated (default csv)")
+    cmp_.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
     cmp_.set_defaults(func=_cmd_compare)
     sw = sub.add_parser("sweep", help="a campaign over parameters and noise seeds: runs.csv, "
                         "runs.parquet, summary.csv")
@@ -397,6 +426,7 @@ def build_parser() -> argparse.ArgumentParser:
     ident.add_argument("--bench", help="bench parameter file (TOML); default: the built-in bench")
     ident.add_argument("--map", help="measured flow map CSV (u_V,p_Pa,qm_kg_s)")
     ident.add_argument("--out", default="out/identify", help="output folder (default out/identify)")
+    ident.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
     ident.set_defaults(func=_cmd_identify)
     w = sub.add_parser("warmup", help="compile the kernels of the shipped scenarios ahead of "
                        "time (for images and clusters)")
@@ -411,6 +441,10 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the program is, so that it unwinds as Ctrl-C does."""
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
     import logging
@@ -421,6 +455,16 @@ def main(argv: list[str] | None = None) -> int:
         handler.setFormatter(logging.Formatter("pneumadrive: %(message)s"))
         log.addHandler(handler)
         log.setLevel(logging.INFO)
+    if argv is None:  # the program itself: SIGTERM unwinds like Ctrl-C (nothing half written)
+        import signal
+
+        def _terminated(signum, frame):
+            raise _Terminated
+
+        try:
+            signal.signal(signal.SIGTERM, _terminated)
+        except (ValueError, OSError):  # not the main thread, or no such signal here
+            pass
     try:
         args = build_parser().parse_args(argv)
         status = args.func(args)
@@ -434,6 +478,15 @@ def main(argv: list[str] | None = None) -> int:
     except (ParameterError, SimulationError) as exc:
         print(f"pneumadrive: error: {exc}", file=sys.stderr)
         return 2
+    except _Terminated:
+        # cleaned up; now end as a process killed by SIGTERM ends (status -15 / 143)
+        import os
+        import signal
+
+        print("pneumadrive: terminated", file=sys.stderr, flush=True)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        os.kill(os.getpid(), signal.SIGTERM)
+        return 143
     except KeyboardInterrupt:
         print("pneumadrive: interrupted", file=sys.stderr)
         return 130
