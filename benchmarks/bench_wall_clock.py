@@ -94,11 +94,13 @@ def timed(cmd: list[str], env: dict) -> tuple[float, float]:
 
 
 def median(cmd, env, runs, before=None) -> tuple[float, float]:
+    """``cmd`` a list, or a function giving each process its list (its own --out folder:
+    an output folder holding a run is refused)."""
     walls, peaks = [], []
     for _ in range(runs):
         if before is not None:
             before()
-        w, m = timed(cmd, env)
+        w, m = timed(cmd() if callable(cmd) else cmd, env)
         walls.append(w)
         peaks.append(m)
     return statistics.median(walls), statistics.median(peaks)
@@ -144,11 +146,18 @@ class Tree:
 
 def measure(tree: Tree, work: Path, runs: int, long_runs: int) -> dict[str, tuple]:
     out = work / f"out-{tree.label}"
-    run_cmd = tree.cli + ["run", "paper-fig10", "--out", str(out)]
+    count = iter(range(10**6))
+
+    def fresh() -> str:
+        shutil.rmtree(out, ignore_errors=True)  # the last run's files (a GB for 4000 s)
+        return str(out / f"run-{next(count)}")
+
+    def run_cmd() -> list[str]:
+        return tree.cli + ["run", "paper-fig10", "--out", fresh()]
     fig = {}
     print(f"[{tree.label}] first run on an empty cache ...", file=sys.stderr, flush=True)
     fig["first run, empty cache [s]"] = median(run_cmd, tree.env, runs, tree.empty_cache)
-    timed(run_cmd, tree.env)  # make sure every kernel is cached
+    timed(run_cmd(), tree.env)  # make sure every kernel is cached
     print(f"[{tree.label}] import, warm run ...", file=sys.stderr, flush=True)
     fig["import pneumadrive [s]"] = median([sys.executable, "-c", "import pneumadrive"],
                                            tree.env, runs)
@@ -156,9 +165,9 @@ def measure(tree: Tree, work: Path, runs: int, long_runs: int) -> dict[str, tupl
     for seconds in (400, 4000):
         print(f"[{tree.label}] {seconds} s run ...", file=sys.stderr, flush=True)
         path = long_scenario(work, seconds)
-        fig[f"{seconds} s run [s]"] = median(tree.cli + ["run", str(path), "--out",
-                                                         str(out / f"long{seconds}")],
-                                             tree.env, long_runs)
+        fig[f"{seconds} s run [s]"] = median(
+            lambda path=path: tree.cli + ["run", str(path), "--out", fresh()], tree.env,
+            long_runs)
     print(f"[{tree.label}] kernel ...", file=sys.stderr, flush=True)
     rt = subprocess.run([sys.executable, "-c", KERNEL], env=tree.env, check=True,
                         capture_output=True, text=True).stdout.split()[-1]
