@@ -220,6 +220,9 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
     if not closed:
         if trajectory is not None:
             raise ParameterError("trajectory: only used with a controller (inputs has no step())")
+        if duration is not None and not isinstance(inputs, np.ndarray):
+            check_memory(int(round(duration / sample_time)) + 1, len(SIGNALS.slots) + 3,
+                         f"duration = {duration:g} s")
         cmds = _commands_array(inputs, duration, sample_time)
         x, D, P, T, plant = initial_vector(bench, initial)
         out = SIGNALS.empty(cmds.shape[0] + 1)
@@ -238,6 +241,11 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
         n = int(round(end / sample_time))
         if n < 1:
             raise ParameterError(f"duration = {end:g} s: shorter than one sample")
+        chain = sensors if isinstance(sensors, SensorChain) else None
+        # the signals, the controller's, the reference (4) and the noise (4), and t
+        check_memory(n + 1, len(SIGNALS.slots) + len(CONTROL_SIGNALS.slots) + 4
+                     + (4 if chain is not None and not chain.ideal else 0) + 1,
+                     f"a run of {end:g} s at Ts = {sample_time:g} s")
         ref = _reference(trajectory, n, float(sample_time))
         chain = sensors or SensorChain.ideal_sensors()
         if not isinstance(chain, SensorChain):
@@ -281,6 +289,48 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
                               state=STATE.as_dict(x))
     return _result(out, ctl, ev_t[: ev_count[0]], ev_kind[: ev_count[0]], sample_time, info,
                    internal_state=bool(friction.extra.get("internal_state")))
+
+
+#: the memory a run may hold before it is refused [bytes] (PNEUMADRIVE_MEMORY_LIMIT, in
+#: bytes or with a unit: "500 MB", "4 GB")
+DEFAULT_MEMORY_LIMIT = 2 * 2**30
+
+
+def memory_limit() -> float:
+    import os
+
+    text = os.environ.get("PNEUMADRIVE_MEMORY_LIMIT", "").strip()
+    if not text:
+        return float(DEFAULT_MEMORY_LIMIT)
+    import re
+
+    m = re.fullmatch(r"([0-9.eE+]+)\s*([kKMGT]i?B|B)?", text)
+    scale = {None: 1, "B": 1, "kB": 1e3, "KB": 1e3, "MB": 1e6, "GB": 1e9, "TB": 1e12,
+             "KiB": 2**10, "kiB": 2**10, "MiB": 2**20, "GiB": 2**30, "TiB": 2**40}
+    try:
+        value = float(m.group(1)) * scale[m.group(2)] if m else float("nan")
+    except (KeyError, ValueError):
+        value = float("nan")
+    if not value > 0:
+        raise ParameterError(f"PNEUMADRIVE_MEMORY_LIMIT = {text!r}: expected a size > 0, "
+                             "e.g. 4 GB")
+    return value
+
+
+def check_memory(samples: int, rows: int, what: str) -> None:
+    """Refuse, before allocating, a run whose tables (``rows`` float64 rows of
+    ``samples``) would exceed the memory limit."""
+    need = 8.0 * samples * rows
+    limit = memory_limit()
+
+    def size(b: float) -> str:
+        return f"{b / 2**30:.1f} GiB" if b >= 2**30 else f"{b / 2**20:.0f} MiB"
+
+    if need > limit:
+        raise ParameterError(
+            f"{what}: {samples:,} samples x {rows} recorded rows would hold {size(need)}, "
+            f"above the limit of {size(limit)} (PNEUMADRIVE_MEMORY_LIMIT); shorten the run, "
+            "lengthen the sample time or raise the limit")
 
 
 @lru_cache(maxsize=4)
