@@ -110,3 +110,23 @@ def test_drift_and_slope_of_a_pressure_ramp():
     # 2400 steps of 2 Pa, over t[3999] - t[1500] = 2.499 s
     assert m["pressure_drift_pa_per_s"] == pytest.approx(2400 * 2.0 / 2.499, rel=1e-9)
     assert m["static_phases"][0]["p_N_drift_pa_per_s"] < 1.0
+
+
+def test_metrics_without_samples_are_null_with_the_reason_not_zero():
+    import pneumadrive as pn
+
+    scn = pn.load_scenario("paper-fig10")
+    m = pn.run_scenario(scn.replace(**{"metrics.settling_time": "100 s"})).metrics
+    assert m["mean_static_error_m"] is None and m["mean_static_error_measured_m"] is None
+    assert m["pressure_drift_pa_per_s"] is None
+    assert "shorter than metrics.settling_time = 100 s" in m["static_metrics_missing"]
+    assert m["max_dynamic_error_m"] > 0  # the moves are still measured
+    from pneumadrive.scenario import build_controller
+
+    still = pn.Trajectory(0.0, [], end=5.0, max_speed=0.5, half_stroke=0.125)
+    controller = build_controller(scn, pn.identify(scn.bench)[0])
+    m = pn.compute_metrics(pn.simulate(scn.bench, controller, trajectory=still,
+                                       sample_time=scn.sample_time, substeps=scn.substeps))
+    assert m["max_dynamic_error_m"] is None and m["mean_static_error_m"] is None
+    assert m["static_metrics_missing"].startswith("no static phase")
+    assert pn.run_scenario(scn).metrics["static_metrics_missing"] is None

@@ -12,7 +12,8 @@ import sys
 from pathlib import Path
 
 from .errors import ParameterError, SimulationError
-from .report import comparison_table, paper_values, rows_table, seed_spread, spread_table
+from .report import (comparison_table, num, paper_values, rows_table, seed_spread,
+                     spread_table)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -200,9 +201,11 @@ def _run(args, figures) -> int:
                 {"seeds": [scn.sensors.seed + i for i in range(args.seeds)], "spread": spread},
                 indent=2) + "\n", encoding="utf-8")))
     paths = [folder.final(p) for p in paths]
-    print(f"{scn.name}: max dynamic error {1e3 * m['max_dynamic_error_measured_m']:.3f} mm, "
-          f"mean static error {1e3 * m['mean_static_error_measured_m']:.3f} mm (measured; true "
-          f"{1e3 * m['max_dynamic_error_m']:.3f}, {1e3 * m['mean_static_error_m']:.3f} mm), "
+    print(f"{scn.name}: max dynamic error {num(m['max_dynamic_error_measured_m'], 1e3)} mm, "
+          f"mean static error {num(m['mean_static_error_measured_m'], 1e3)} mm (measured; true "
+          f"{num(m['max_dynamic_error_m'], 1e3)}, {num(m['mean_static_error_m'], 1e3)} mm"
+          + (f"; {m['static_metrics_missing']}" if m.get("static_metrics_missing") else "")
+          + "), "
           f"{len(m['slip_events'])} slip events in static phases "
           f"({len(m['slip_events_after_switch'])} while held), {len(m['runaways'])} runaways; "
           f"wrote {', '.join(str(p) for p in paths)}")

@@ -225,6 +225,10 @@ def compute_metrics(result: Result, options: MetricOptions | None = None) -> dic
     second), pressure_slope_pa_per_s (worst least-squares slope), min_stiction_margin_n
     (Eq. 13: distance of F_a to the nearest edge of the stiction band over static
     phases; negative means outside).
+
+    A metric with no sample to take it from is null, never 0: the dynamic errors when
+    the trajectory never moves, the static ones and the drifts when no static phase is
+    longer than the settling time; ``static_metrics_missing`` then says why.
     """
     opt = options or MetricOptions()
     for name in ("y_d", "v_d"):
@@ -263,11 +267,21 @@ def compute_metrics(result: Result, options: MetricOptions | None = None) -> dic
         per_phase.append(entry)
     static = stats[:, 0].sum()
     margin = float(stats[:, 7].min()) if phases else np.inf
+    # no sample to average: null with the reason, never a 0 that reads as a perfect hold
+    why = None
+    if not phases:
+        why = "no static phase: the trajectory has no move followed by a rest"
+    elif not static:
+        longest = max(float(t[i1 - 1] - t[i0]) for i0, i1 in phases)
+        why = (f"every static phase (the longest {longest:g} s) is shorter than "
+               f"metrics.settling_time = {opt.settling_time:g} s plus two samples")
+    moving = bool(np.any(result["v_d"] != 0.0))  # else there is no dynamic error to take
     return {
-        "max_dynamic_error_measured_m": float(dyn_m),
-        "mean_static_error_measured_m": float(stats[:, 2].sum() / static) if static else 0.0,
-        "max_dynamic_error_m": float(dyn),
-        "mean_static_error_m": float(stats[:, 1].sum() / static) if static else 0.0,
+        "max_dynamic_error_measured_m": float(dyn_m) if moving else None,
+        "mean_static_error_measured_m": float(stats[:, 2].sum() / static) if static else None,
+        "max_dynamic_error_m": float(dyn) if moving else None,
+        "mean_static_error_m": float(stats[:, 1].sum() / static) if static else None,
+        "static_metrics_missing": why,
         "slip_events": slips,
         "slip_events_after_switch": [s for s in slips if s["after_switch"]],
         "micro_slip_events": micro,
@@ -275,8 +289,8 @@ def compute_metrics(result: Result, options: MetricOptions | None = None) -> dic
         "correction_moves": corrections,
         "runaways": _runaways(result, phases, held, opt),
         "slip_events_detected": detected,
-        "pressure_drift_pa_per_s": float(stats[:, 3:5].max()) if static else 0.0,
-        "pressure_slope_pa_per_s": float(np.abs(stats[:, 5:7]).max()) if static else 0.0,
+        "pressure_drift_pa_per_s": float(stats[:, 3:5].max()) if static else None,
+        "pressure_slope_pa_per_s": float(np.abs(stats[:, 5:7]).max()) if static else None,
         "min_stiction_margin_n": margin if np.isfinite(margin) else None,
         "static_phases": per_phase,
         "settling_time_s": opt.settling_time,

@@ -17,6 +17,11 @@ SPREAD_KEYS = (("max_dynamic_error_measured_m", 1e3, "max dynamic error, measure
                ("min_stiction_margin_n", 1.0, "min stiction margin [N]"))
 
 
+def num(value, scale: float = 1.0, digits: int = 3) -> str:
+    """A metric for a table: scaled, or "n/a" where it is null (see static_metrics_missing)."""
+    return "n/a" if value is None else f"{scale * value:.{digits}f}"
+
+
 def seed_spread(runs: list[dict]) -> dict:
     """Mean, standard deviation, min and max of each metric over runs (lists count)."""
     out = {}
@@ -58,7 +63,7 @@ def paper_values(scn) -> dict:
 def comparison_table(experiments) -> str:
     """One side-by-side text table: for each scenario our value and the paper's."""
     def mm(key):
-        return (lambda m: f"{1e3 * m[key]:.3f}",
+        return (lambda m: num(m[key], 1e3),
                 lambda p: f"{1e3 * p[key]:.2f}" if key in p else "-")
 
     def count(key, paper=lambda p: "-"):
@@ -76,9 +81,10 @@ def comparison_table(experiments) -> str:
             ("slip events, detected", *count("slip_events_detected")),
             ("last phase slips at [s]", lambda m: _last_phase_slips(m),
              lambda p: ", ".join(f"{x:g}" for x in p.get("slip_events_t", [])) or "none"),
-            ("pressure drift [kPa/s]", lambda m: f"{m['pressure_drift_pa_per_s'] / 1e3:.2f}",
+            ("pressure drift [kPa/s]", lambda m: num(m["pressure_drift_pa_per_s"], 1e-3, 2),
              lambda p: "-"),
-            ("min stiction margin [N]", lambda m: f"{m['min_stiction_margin_n']:.1f}", lambda p: "-")]
+            ("min stiction margin [N]", lambda m: num(m["min_stiction_margin_n"], 1.0, 1),
+             lambda p: "-")]
     header = ["metric"]
     for e in experiments:
         header += [f"{e.scenario.name} ({e.result.info.get('sensors', 'ideal').split(' ')[0]})",
@@ -106,11 +112,11 @@ def rows_table(experiments) -> str:
         m, p = e.metrics, paper_values(e.scenario)
         cells = []
         for key in ("max_dynamic_error_measured_m", "mean_static_error_measured_m"):
-            cells.append(f"{1e3 * m[key]:.3f}" + (f" ({1e3 * p[key]:.2f})" if key in p else ""))
+            cells.append(num(m[key], 1e3) + (f" ({1e3 * p[key]:.2f})" if key in p else ""))
         table.append([e.scenario.name, e.result.info.get("sensors", "ideal").split(" ")[0],
                       *cells, str(len(m["slip_events"])), str(len(m["slip_events_after_switch"])),
                       str(len(m["runaways"])), str(len(m["slip_events_detected"])),
-                      f"{m['pressure_drift_pa_per_s'] / 1e3:.2f}"])
+                      num(m["pressure_drift_pa_per_s"], 1e-3, 2)])
     widths = [max(len(r[i]) for r in table) for i in range(len(header))]
     lines = ["  ".join(c.ljust(w) if i < 2 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths)))
              for r in table]

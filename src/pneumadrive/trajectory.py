@@ -44,6 +44,8 @@ class Trajectory:
     half_stroke: float
 
     def __post_init__(self) -> None:
+        # a tuple whatever sequence was given: a Trajectory is frozen, hence a cache key
+        object.__setattr__(self, "moves", tuple(self.moves))
         if not self.end > 0:
             raise ParameterError(f"trajectory.end = {self.end:g} s: must be > 0")
         if not self.max_speed > 0:
