@@ -24,6 +24,19 @@ OWN_FILES = {"timeseries.csv", "timeseries.npz", "timeseries.parquet", "events.c
              "control_model.json", "identification.png"}
 
 
+def write_atomic(path: Path, write) -> Path:
+    """Call ``write(tmp_path)`` and rename the result into place: never half a file."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
 def _foreign(folder: Path, depth: int = 1) -> list[str]:
     """The entries of ``folder`` pneumadrive did not write (a subfolder of its own files,
     one level down, is its own)."""

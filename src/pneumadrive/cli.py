@@ -11,6 +11,7 @@ import json
 import sys
 from pathlib import Path
 
+from ._outfolder import write_atomic
 from .errors import ParameterError, SimulationError
 from .report import (comparison_table, num, paper_values, rows_table, seed_spread,
                      spread_table)
@@ -72,20 +73,6 @@ def _cmd_simulate(args) -> int:
     return 0
 
 
-def _atomic(path: Path, write) -> Path:
-    """``write(tmp)`` then rename into ``path``: a file is whole or not there."""
-    import os
-
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
-
-
 FORMATS = ("csv", "npz", "parquet")
 
 
@@ -115,8 +102,8 @@ def _write_experiment(exp, out: Path, figures, formats=("csv",)) -> list[Path]:
                                 title=f"{scn.name}: {scn.title}", metrics=exp.metrics)
     writers = {"csv": exp.result.to_csv, "npz": exp.result.to_npz,
                "parquet": exp.result.to_parquet}
-    paths = [_atomic(out / f"timeseries.{kind}", writers[kind]) for kind in formats]
-    paths.append(_atomic(out / "events.csv", exp.result.events_to_csv))
+    paths = [write_atomic(out / f"timeseries.{kind}", writers[kind]) for kind in formats]
+    paths.append(write_atomic(out / "events.csv", exp.result.events_to_csv))
     from ._version import __version__
 
     metrics = {"scenario": scn.name, **exp.metrics,
@@ -127,7 +114,7 @@ def _write_experiment(exp, out: Path, figures, formats=("csv",)) -> list[Path]:
                        "seed": None if scn.sensors.ideal else scn.sensors.seed,
                        "scenario": scn.to_dict()}}
     text = json.dumps(metrics, indent=2) + "\n"
-    paths.append(_atomic(out / "metrics.json",
+    paths.append(write_atomic(out / "metrics.json",
                          lambda p: p.write_text(text, encoding="utf-8")))
     paths.append(figure)
     return paths
@@ -197,7 +184,7 @@ def _run(args, figures) -> int:
                 print(f"[{i + 1}/{args.seeds}] seed {seed}", file=sys.stderr)
                 runs.append(run_scenario(scn.with_sensors(scn.sensors.with_seed(seed))).metrics)
             spread = seed_spread(runs)
-            paths.append(_atomic(tmp / "seeds.json", lambda p: p.write_text(json.dumps(
+            paths.append(write_atomic(tmp / "seeds.json", lambda p: p.write_text(json.dumps(
                 {"seeds": [scn.sensors.seed + i for i in range(args.seeds)], "spread": spread},
                 indent=2) + "\n", encoding="utf-8")))
     paths = [folder.final(p) for p in paths]

@@ -13,6 +13,8 @@ import json
 import os
 from pathlib import Path
 
+from .._outfolder import write_atomic  # noqa: F401  (the campaign's files, one way)
+
 STORE = "runs.jsonl"
 
 
@@ -59,16 +61,3 @@ class Store:
 
     def close(self) -> None:
         self._handle.close()
-
-
-def write_atomic(path: Path, write) -> Path:
-    """Call ``write(tmp_path)`` and rename the result into place: never half a file."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
