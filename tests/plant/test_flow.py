@@ -134,3 +134,26 @@ def test_malformed_maps_are_refused_with_line_and_reason(tmp_path, text, reason)
     path.write_text(text)
     with pytest.raises(pd.ParameterError, match=reason.replace("(", r"\(")):
         FlowMap.from_csv(path)
+
+
+def _bench_with_map(bench, tmp_path, m):
+    m.to_csv(tmp_path / "map.csv")
+    data = bench.to_toml().replace("[flow]\n", '[flow]\nmap_file = "map.csv"\n')
+    (tmp_path / "bench.toml").write_text(data)
+    return pd.Bench.from_toml(tmp_path / "bench.toml")
+
+
+@pytest.mark.parametrize("change, reason", [
+    (lambda m: FlowMap(m.u[16:25], m.p[20:41], m.q[16:25, 20:41]),
+     r"u covers \[-2, 2\] V, the valve's commands \[-10, 10\] V"),
+    (lambda m: FlowMap(m.u, m.p[20:41], m.q[:, 20:41]),
+     r"p covers \[300000, 500000\] Pa, the chambers' \[100000, 700000\] Pa"),
+    (lambda m: FlowMap(m.u, m.p, -m.q), "a full opening must fill the chamber"),
+    (lambda m: FlowMap(m.u, m.p, 0.0 * m.q), r"q_m = 0 kg/s at u = 10 V"),
+])
+def test_a_map_that_cannot_stand_for_the_valve_is_refused(bench, tmp_path, change, reason):
+    """A map covering part of the domain (it would be extrapolated silently), with the
+    wrong flow sign, or with no flow: refused when the plant is packed, with the figures."""
+    mapped = _bench_with_map(bench, tmp_path, change(_sampled_map(bench)))
+    with pytest.raises(pd.ParameterError, match=reason):
+        pd.simulate(mapped, np.zeros((10, 2)))

@@ -159,6 +159,30 @@ class FlowMap:
         if not np.all(np.isfinite(self.q)):
             raise ParameterError("flow map q: all values must be finite")
 
+    def check_for(self, bench, where: str = "flow map") -> None:
+        """Refuse a map that cannot stand for this bench's valve: one that does not cover
+        the commands [-u_max, u_max] and the pressures [P_E, P_S] (outside them it would
+        be extrapolated, silently), or whose full openings do not fill with u > 0 and
+        empty with u < 0 at mid pressure (a wrong sign, or no flow at all)."""
+        lim = bench.valve.command_limit
+        p_e, p_s = bench.supply.exhaust_pressure, bench.supply.supply_pressure
+        tol = 1e-9
+        if self.u[0] > -lim * (1 - tol) or self.u[-1] < lim * (1 - tol):
+            raise ParameterError(
+                f"{where}: u covers [{self.u[0]:g}, {self.u[-1]:g}] V, the valve's commands "
+                f"[{-lim:g}, {lim:g}] V (valve.command_limit): measure the full range")
+        if self.p[0] > p_e * (1 + tol) or self.p[-1] < p_s * (1 - tol):
+            raise ParameterError(
+                f"{where}: p covers [{self.p[0]:g}, {self.p[-1]:g}] Pa, the chambers' "
+                f"[{p_e:g}, {p_s:g}] Pa (supply.exhaust_pressure to supply_pressure)")
+        mid = 0.5 * (p_e + p_s)
+        fill, empty = float(self(lim, mid)), float(self(-lim, mid))
+        if not (fill > 0.0 > empty):
+            raise ParameterError(
+                f"{where}: at p = {mid:g} Pa, q_m = {fill:.3g} kg/s at u = {lim:g} V and "
+                f"{empty:.3g} kg/s at u = {-lim:g} V: a full opening must fill the chamber "
+                "(q_m > 0, u > 0) and empty it (q_m < 0, u < 0); check the sign convention")
+
     def __call__(self, u, p):
         """q_m at (u, p), broadcasting; the same interpolation as the compiled plant."""
         packed = pack_table(self.u, self.p, self.q)
@@ -256,4 +280,5 @@ def flow_table(bench) -> np.ndarray:
     if path is None:
         return np.zeros(0)
     m = FlowMap.from_csv(path)
+    m.check_for(bench, str(path))
     return pack_table(m.u, m.p, m.q)
