@@ -7,6 +7,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib.figure import Figure
 
+from .result import bucket_extremes
+
 if TYPE_CHECKING:  # Result.plot() calls these: a type here, no import at run time
     from .params import Bench
     from .result import Result
@@ -25,13 +27,7 @@ def _thin(t: np.ndarray, y: np.ndarray, points: int = MAX_POINTS):
     n = y.size
     if n <= 2 * points:
         return t, y
-    size = -(-n // points)
-    whole = n // size * size
-    blocks = y[:whole].reshape(-1, size)
-    start = np.arange(blocks.shape[0]) * size
-    idx = np.sort(np.stack([start + blocks.argmin(axis=1), start + blocks.argmax(axis=1)],
-                           axis=1), axis=1).ravel()
-    idx = np.concatenate([idx, np.arange(whole, n)])
+    idx = bucket_extremes(y, points)
     return t[idx], y[idx]
 
 

@@ -42,6 +42,20 @@ def _plain(value):
     raise TypeError(f"{type(value).__name__} is not JSON data")
 
 
+def bucket_extremes(y: np.ndarray, points: int) -> np.ndarray:
+    """Indices of the lowest and the highest sample of y in each of about ``points``
+    buckets of consecutive samples (each pair in time order), then the samples of the
+    last, partial bucket: the samples a line needs to draw like the full one."""
+    n = y.size
+    size = -(-n // points)
+    whole = n // size * size
+    blocks = np.asarray(y)[:whole].reshape(-1, size)
+    start = np.arange(blocks.shape[0]) * size  # a NaN counts as an extreme
+    pairs = np.sort(np.stack([start + blocks.argmin(axis=1), start + blocks.argmax(axis=1)],
+                             axis=1), axis=1).ravel()
+    return np.concatenate([pairs, np.arange(whole, n)])
+
+
 @dataclass(frozen=True, repr=False)
 class Result:
     """Time series sampled at the controller's instants ``t`` [s], with their units.
@@ -96,15 +110,9 @@ class Result:
         n = self.t.size
         if n <= 8 * points:
             return self
-        size = -(-n // points)
-        whole = n // size * size
-        start = np.arange(whole // size) * size
         keep = np.zeros(n, bool)
-        keep[whole:] = True
         for y in (*self.signals.values(), *also):
-            blocks = np.asarray(y)[:whole].reshape(-1, size)
-            keep[start + blocks.argmin(axis=1)] = True  # a NaN is kept as an extreme
-            keep[start + blocks.argmax(axis=1)] = True
+            keep[bucket_extremes(y, points)] = True
         keep[0] = keep[-1] = True
         idx = np.flatnonzero(keep)
         return Result(t=self.t[idx], signals={k: v[idx] for k, v in self.signals.items()},
