@@ -167,6 +167,34 @@ def test_a_knock_ramps_towards_the_target_and_drops_at_its_peak(bench, model):
     assert max(forces[11:25]) == pytest.approx(45.0, abs=1e-6)  # 0..30 fast, 35, 40, 45
 
 
+def test_a_knock_ended_by_the_noise_does_not_lower_the_peak(bench, model):
+    """One reading 13 um off (more than ``detect``) ends the first knock's ramp at 10 N,
+    but the rest after it finds the carriage where it was: that was the noise, not a
+    breakaway at 10 N, and the next knock aims at the 33 N peak plus peak_step. (Taking
+    that for the breakaway force left 4 runs of 200 above 0.05 mm of static error: their
+    knocks restarted low after each such reading and ran out before the carriage moved.)"""
+    from pneumadrive.control.base import MODE_CORRECTING
+
+    ctrl = settle(bench, model, rest_time=0.005, stop_time=0.002, ramp=10000.0,
+                  first_peak=33.0, slow_band=12.0, slow_fraction=0.5, peak_step=8.0,
+                  detect=12e-6)
+    ref = Reference(0.0, 0.0, 0.0, 0.0)
+    p_n = (bench.cylinder.area_p * 5e5 - bench.external_force) / bench.cylinder.area_n
+    still = Measurement(-1e-4, 0.0, 0.0, 5e5, p_n)
+    spike = Measurement(-1e-4 + 13e-6, 0.0, 0.0, 5e5, p_n)
+    ctrl.reset(still, ref)
+    modes, peaks = [], []
+    for k in range(30):
+        ctrl.step(k * 1e-3, spike if k == 7 else still, ref)
+        modes.append(ctrl.monitor()[0])
+        peaks.append(float(ctrl._H["peak_pos"]))
+    assert modes[5:7] == [MODE_CORRECTING] * 2 and modes[7] == MODE_CORRECTING
+    assert peaks[7] == pytest.approx(10.0)   # the ramp stopped where the reading jumped
+    # the rest saw no travel: the peak goes back to the one aimed at, raised, and the
+    # next knock that does not move raises it again (was 33, 10, 18, 26)
+    assert list(dict.fromkeys(peaks)) == pytest.approx([33.0, 10.0, 41.0, 49.0])
+
+
 def test_a_move_from_a_hold_is_preloaded_towards_it_then_handed_to_position_control(
         bench, model):
     """preload = 0.8: when v_d turns positive after a hold whose knocks learnt a 33 N
@@ -200,14 +228,15 @@ def test_a_move_from_a_hold_is_preloaded_towards_it_then_handed_to_position_cont
 
 def test_no_stick_slip_on_the_bench_chain():
     """The strategy of issue 10 item 4 on two seeds of the bench chain: no slip, no
-    runaway, the measured static error about 0.05 mm at most (4 runs of 200 end above
-    0.05 mm, README; seed 8 at 0.052), its knocks reported apart."""
+    runaway, the measured static error under 0.05 mm (in all 200 runs, README; seed 8
+    was 0.052 mm before a knock ended by the noise stopped lowering the peak), its knocks
+    reported apart."""
     scn = load_scenario("no-stick-slip")
     for seed in (0, 8):
         m = run_scenario(scn.with_sensors(scn.sensors.with_seed(seed))).metrics
         assert m["slip_events"] == [] and m["runaways"] == []
         assert m["settling_slip_events"] == [] and m["slip_events_after_switch"] == []
-        assert m["mean_static_error_measured_m"] < 0.06e-3
+        assert m["mean_static_error_measured_m"] < 0.05e-3
         assert len(m["correction_moves"]) > 0
         # the preloaded moves: below position control alone on the same seed
         fig9 = run_scenario(load_scenario("paper-fig9").with_sensors(

@@ -60,7 +60,9 @@ def _after_knock(K, H, travel, error_before):
     else:
         peak = H.peak_neg
     if travel < K.moved:
-        peak += K.peak_step
+        # it did not move: a detection during the ramp was the noise, and the peak it
+        # set there is no breakaway force; raise the peak the knock aimed at
+        peak = H.peak_aimed + K.peak_step
     elif travel > 1.5 * abs(error_before):
         peak -= 0.5 * K.peak_step
     elif travel < 0.5 * abs(error_before):
@@ -94,7 +96,8 @@ def settle_decide(M, K, H, y, v, p_p, p_n, y_d, v_d):
             H.phase = _PRELOAD
             H.mode = MODE_CORRECTING
             H.count = 0
-            H.y_stop = y
+            # (H.y_stop stays where the hold's last rest measured the carriage, a mean:
+            # from one noisy sample, the noise would end the preload early)
             return
         H.mode = MODE_POSITION
         H.still = 0
@@ -154,6 +157,7 @@ def settle_decide(M, K, H, y, v, p_p, p_n, y_d, v_d):
         peak = H.peak_pos if H.direction > 0.0 else H.peak_neg
         moved = (y - H.y_stop) * H.direction > K.detect
         if moved or abs(H.f_target) >= peak:
+            H.peak_aimed = peak
             if moved:  # it broke away below the peak: that is the peak to use
                 if H.direction > 0.0:
                     H.peak_pos = abs(H.f_target)
@@ -215,6 +219,7 @@ SETTLE = register(PlugIn(
             Slot("y_before", "m", "the error before the knock"),
             Slot("peak_pos", "N", "the knock's peak force, learnt, towards +y"),
             Slot("peak_neg", "N", "the knock's peak force, learnt, towards -y"),
+            Slot("peak_aimed", "N", "the peak the last knock aimed at"),
             Slot("f_target", "N", "the predicted force the references give"),
             Slot("f_capture", "N", "the predicted force at the capture"),
             Slot("p_p_capture", "Pa", "p_P at the capture"),
