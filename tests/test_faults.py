@@ -91,14 +91,27 @@ def run(scn, *faults, guard=None):
     return run_scenario(scn)
 
 
-def test_without_a_fault_acting_the_run_is_bitwise_the_run_without_faults(fig10):
-    plain = run(fig10).result
-    late = run(fig10, Fault("supply", "loss", start=100.0), Fault("position", "stuck",
-                                                                   start=20.0)).result
-    guarded = run(fig10, guard=Guard(enabled=True)).result
+@pytest.mark.parametrize("chain", ["ideal", "bench"])
+def test_without_a_fault_acting_the_run_is_bitwise_the_run_without_faults(fig10, chain):
+    """A fault that never acts and a guard that never trips change no bit; the run
+    without either runs the loop compiled without their hooks (F, GD, GM None: numba
+    prunes the hooks), the others the loop with them, so this also checks that pruning."""
+    import sys
+
+    scn = fig10.replace(**{"sensors.chain": chain})
+    plain = run(scn).result
+    late = run(scn, Fault("supply", "loss", start=100.0), Fault("position", "stuck",
+                                                                  start=20.0)).result
+    guarded = run(scn, guard=Guard(enabled=True)).result
     for other in (late, guarded):
         for name in plain.names:
             assert np.array_equal(plain[name], other[name]), name
+    loops = {name: m.run_closed_loop for name, m in sys.modules.items()
+             if name.startswith("pneumadrive_loop_")}
+    hooks = [str(sig[-3:]) for d in loops.values() for sig in d.signatures]
+    assert "(none, none, none)" in hooks and any("Record" in h for h in hooks)
+    for d in loops.values():   # a module's loop: either always with hooks or never
+        assert len({"none" in str(sig[-3:]) for sig in d.signatures}) <= 1
 
 
 def test_a_blocked_line_seals_the_chamber_p_v_to_the_k_is_constant(fig10):

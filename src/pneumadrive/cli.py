@@ -418,6 +418,8 @@ def _cmd_warmup(args) -> int:
         for chain in (SensorChain.ideal_sensors(), SensorChain()):
             run_scenario(short.with_sensors(chain))
             run_scenario(short.with_sensors(chain), compiled=False) if args.generic else None
+            if args.faults:   # the loop's other specialisation: with the fault hooks
+                run_scenario(short.with_sensors(chain).replace(**{"guard.enabled": "true"}))
         print(f"ready: {name}", file=sys.stderr)
     simulate(load_scenario(names[0]).bench, np.zeros((10, 2)))
     print(f"warm: {len(seen)} combinations of plug-ins and the open loop, "
@@ -510,6 +512,9 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("scenarios", nargs="*", help="only these scenarios (default: all shipped)")
     w.add_argument("--generic", action="store_true",
                    help="also the generic path's per-sample kernels")
+    w.add_argument("--faults", action="store_true",
+                   help="also the closed loop with the faults' and the guard's hooks (compiled "
+                   "apart: a run without either does without them)")
     w.set_defaults(func=_cmd_warmup)
     fmu = sub.add_parser("export-fmu", help="a scenario's drive or controller as an FMI 2.0 "
                          "or 3.0 co-simulation FMU (needs the fmi extra)")

@@ -349,14 +349,20 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
             raise ParameterError("faults, guard: need a built-in controller on the compiled "
                                  "path (compiled=True)")
         check_faults(faults, bench, flow.name)
-        F = pack_faults(faults, bench, float(sample_time))
-        GD, GM = pack_guard(guard, bench, float(sample_time))
+        # neither: the loop is compiled without their hooks (run_closed_loop); either: with
+        # both (two specialisations of the loop, not four)
+        if faults or guarded:
+            F = pack_faults(faults, bench, float(sample_time))
+            GD, GM = pack_guard(guard, bench, float(sample_time))
+        else:
+            F, GD, GM = NO_FAULTS, None, None
         if faults:
             info["faults"] = [f.to_dict() for f in faults]
         info["path"] = "compiled" if spec is not None else "generic"
         if spec is not None:
             info["plug-ins"].update(law=spec.law.name, supervisor=spec.supervisor.name)
-            loop = loop_module(friction, flow, chamber, spec.law, spec.supervisor)
+            loop = loop_module(friction, flow, chamber, spec.law, spec.supervisor,
+                               hooks=F is not None)
             if not is_cached(loop, "run_closed_loop"):
                 _log.info("compiling the closed loop for friction=%s, flow=%s, chamber=%s, "
                           "law=%s, supervisor=%s (first run only, about 10 s)", friction.name,

@@ -245,7 +245,8 @@ def pack_faults(faults, bench, sample_time: float) -> np.ndarray:
     return table
 
 
-NO_FAULTS = np.zeros(0, dtype=FAULT.dtype)
+#: the faults of a run without any: the kernels are then compiled without their hooks
+NO_FAULTS = None
 
 #: one case of every target and shape, for the fault tests and the README's table: each
 #: a ``[[faults]]`` table without its start (given when a case is used)

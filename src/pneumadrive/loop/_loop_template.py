@@ -42,6 +42,10 @@ def run_closed_loop(P, T, state, D, M, G, L, K, H, S, SM, noise, ref, sample_tim
     chain S (memory SM, standard normals noise[:, k]), with the faults F and the guard GD
     (memory GM; :mod:`pneumadrive.faults`). Returns (status, samples done).
 
+    F, GD and GM are None for a run without faults and guard: numba then compiles this
+    function without their hooks (it prunes the branches on a None argument), a
+    specialisation that a first run compiles in seconds less.
+
     A whole run is one call (k0 = 0, final): samples k = 0..n, n = ref.shape[1] - 1, the
     last one measured and recorded. A long run is cut into chunks that go on from each
     other's state: a chunk that is not ``final`` runs its ref.shape[1] samples and leaves
@@ -58,7 +62,7 @@ def run_closed_loop(P, T, state, D, M, G, L, K, H, S, SM, noise, ref, sample_tim
     for k in range(n + 1 if final else n):
         kg = k0 + k
         t = kg * sample_time
-        if F.shape[0] > 0:
+        if F is not None:
             status, x = plant_faults(F, P, x, D, kg, t, ev_t, ev_kind, ev_count)
             if status != OK:
                 break
@@ -66,13 +70,15 @@ def run_closed_loop(P, T, state, D, M, G, L, K, H, S, SM, noise, ref, sample_tim
         y, v, a, p_p, p_n = measure_plant(S, SM, noise, k, x, acc, F, kg, sample_time)
         u_p, u_n = control_step(M, G, L, K, H, y, v, a, p_p, p_n, ref[0, k], ref[1, k],
                                 ref[2, k], ref[3, k])
-        if GD.enabled:
-            u_p, u_n = guard_step(GD, GM, kg, y, v, p_p, p_n, u_p, u_n, ref[0, k])
-        if F.shape[0] > 0:
+        if GD is not None:
+            if GD.enabled:
+                u_p, u_n = guard_step(GD, GM, kg, y, v, p_p, p_n, u_p, u_n, ref[0, k])
+        if F is not None:
             u_p, u_n = stuck_commands(F, kg, u_p, u_n)
         record_control(ctl, k, ref, H, y, v, a, p_p, p_n)
-        if GM.tripped:
-            ctl[CTL.ctrl_mode, k] = GUARD_MODE
+        if GM is not None:
+            if GM.tripped:
+                ctl[CTL.ctrl_mode, k] = GUARD_MODE
         if k == n:
             break
         status, x = sample(P, T, S, SM, x, D, acc, k, t, u_p, u_n,

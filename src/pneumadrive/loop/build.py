@@ -69,8 +69,10 @@ def plant_module(friction: PlugIn, flow: PlugIn, chamber: PlugIn):
 
 @cache
 def loop_module(friction: PlugIn, flow: PlugIn, chamber: PlugIn, law: PlugIn,
-                supervisor: PlugIn):
-    """The compiled closed loop for this plant and this controller."""
+                supervisor: PlugIn, hooks: bool = False):
+    """The compiled closed loop for this plant and this controller; ``hooks``: the one
+    called with faults or a guard (the same text, its own module and cache entry, so that
+    whether it is compiled is known apart from the one without: run_closed_loop)."""
     plant = plant_module(friction, flow, chamber)
     control = control_module(law, supervisor)
     lines = [f"from {plant.__name__} import (_as_tuple, acceleration, measure_plant,"
@@ -78,7 +80,8 @@ def loop_module(friction: PlugIn, flow: PlugIn, chamber: PlugIn, law: PlugIn,
              f"from {control.__name__} import control_step"]
     text = _template("_loop_template.py")
     header = (f'"""Generated for friction={friction.name}, flow={flow.name}, '
-              f'chamber={chamber.name}, law={law.name}, supervisor={supervisor.name}."""\n')
+              f'chamber={chamber.name}, law={law.name}, supervisor={supervisor.name}'
+              f'{", with the fault and guard hooks" if hooks else ""}."""\n')
     text = header + fill(text, "plug-ins", lines)
     return load("loop", text, [friction, flow, chamber, law, supervisor])
 

@@ -241,9 +241,12 @@ def measure(S, memory, noise, k, y, v, acc, p_p, p_n, F, kg, sample_time):
     ``memory`` is the chain's state (analogue velocity stage, hysteresis,
     differentiator), updated in place; ``noise[:, k]`` the sample's standard normals;
     ``F`` the sensors' faults, at the run's sample kg (:mod:`pneumadrive.faults`): they
-    act on the converted readings, before the acceleration is differentiated.
+    act on the converted readings, before the acceleration is differentiated. None (no
+    faults) compiles without them.
     """
     if S.ideal:
+        if F is None:
+            return y, v, acc, p_p, p_n
         if F.shape[0] == 0:
             return y, v, acc, p_p, p_n
         return (sensor_reading(F, T_POSITION, kg, sample_time, y),
@@ -258,7 +261,7 @@ def measure(S, memory, noise, k, y, v, acc, p_p, p_n, F, kg, sample_time):
     v_m = adc(memory.v_filter + S.sigma_v * noise[1, k], -S.v_range, S.v_range, S.step_v)
     pp_m, memory.h_p = pressure_sensor(p_p, memory.h_p, S, noise[2, k])
     pn_m, memory.h_n = pressure_sensor(p_n, memory.h_n, S, noise[3, k])
-    if F.shape[0] > 0:
+    if F is not None and F.shape[0] > 0:
         y_m = sensor_reading(F, T_POSITION, kg, sample_time, y_m)
         v_m = sensor_reading(F, T_VELOCITY, kg, sample_time, v_m)
         pp_m = sensor_reading(F, T_PRESSURE_P, kg, sample_time, pp_m)
