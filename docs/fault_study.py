@@ -5,8 +5,10 @@ the second move, the carriage at about 0 mm going to -125 mm), on each of six sh
 scenarios (the linearising, PID and sliding position laws alone, the paper's switching
 supervisor, the robust one and the settle one), without and with the guard, over noise
 seeds of the bench chain: one campaign a scenario (``pn.sweep`` over ``faults.case`` and
-``guard.enabled``), written to ``out/faults/``; printed as the README's two tables and
-drawn in ``docs/figures/faults.png``.
+``guard.enabled``), and one with the guard's full safe state (the dump valve and the rod
+clamp: ``guard.safe_state = "dump"``, ``guard.clamp = true``), written to
+``out/faults/``; printed as the README's two tables and drawn in
+``docs/figures/faults.png``.
 
 Run: python docs/fault_study.py [--seeds 10]
 """
@@ -28,11 +30,13 @@ OUT = Path("out/faults")
 FIGURE = Path(__file__).parent / "figures" / "faults.png"
 
 
-def campaign(name: str, seeds: int):
-    folder = OUT / name
+def campaign(name: str, seeds: int, clamp: bool = False):
+    folder = OUT / (name + ("-clamp" if clamp else ""))
     scn = pn.load_scenario(name).replace(**{"sensors.chain": "bench"})
+    guard = ({"guard.enabled": "true", "guard.safe_state": "dump", "guard.clamp": "true"}
+             if clamp else {"guard.enabled": "false,true"})
     return pn.sweep(scn, {"faults.case": ",".join(("none",) + tuple(CASES)), "faults.start": START,
-                          "guard.enabled": "false,true"}, seeds=seeds, out=folder,
+                          **guard}, seeds=seeds, out=folder,
                     resume=(folder / "campaign.json").exists(), quiet=False)
 
 
@@ -45,7 +49,7 @@ def _range(values, scale=1e3, digits=0) -> str:
     return med if lo == hi else f"{med} [{lo}-{hi}]"
 
 
-def tables(runs: dict) -> tuple[str, str, dict]:
+def tables(runs: dict, clamped: dict) -> tuple[str, str, dict]:
     """The README's two tables (markdown) and what the figure draws: the median error
     without the guard, the guard's median detection delay (NaN: not detected)."""
     head = "| fault | " + " | ".join(SCENARIOS.values()) + " |"
@@ -59,15 +63,21 @@ def tables(runs: dict) -> tuple[str, str, dict]:
     lines.append("| none (the run's max dynamic error) | " + " | ".join(base) + " |")
     grid = {False: np.zeros((len(CASES), len(SCENARIOS))),
             True: np.full((len(CASES), len(SCENARIOS)), np.nan)}
-    guard_lines = ["| fault | detected | delay [ms] | why (most runs) | travel after trip [mm] "
-                   "| runs into an end stop: without -> with guard |", "|---|---|---|---|---|---|"]
+    guard_lines = ["| fault | detected | delay [ms] | why (most runs) | travel after trip [mm]: "
+                   "hold, dump + clamp | runs into an end stop: without -> hold -> dump + clamp |",
+                   "|---|---|---|---|---|---|"]
     for i, case in enumerate(("none",) + tuple(CASES)):
         i -= 1  # the grid's row (none has none)
         cells = []
         trips, delays, travel, why = 0, [], [], []
         hit = {False: 0, True: 0}
+        c_hit, c_travel = 0, []
         total = 0
         for j, name in enumerate(SCENARIOS):
+            c = clamped[name]
+            c = c[(c["faults.case"] == case) & (c["status"] == "ok")]
+            c_hit += int((c["end_stop_impacts_after_fault"] > 0).sum())
+            c_travel += list(c[c["guard_tripped"] == True]["guard_travel_after_trip_m"])  # noqa: E712
             t = runs[name]
             t = t[(t["faults.case"] == case) & (t["status"] == "ok")]
             for guarded in (False, True):
@@ -91,7 +101,8 @@ def tables(runs: dict) -> tuple[str, str, dict]:
             lines.append(f"| {case} | " + " | ".join(cells) + " |")
         common = max(set(why), key=why.count) if why else "-"
         guard_lines.append(f"| {case} | {trips}/{total} | {_range(delays)} | {common} | "
-                           f"{_range(travel)} | {hit[False]} -> {hit[True]} |")
+                           f"{_range(travel)}; {_range(c_travel)} | "
+                           f"{hit[False]} -> {hit[True]} -> {c_hit} |")
     return "\n".join(lines), "\n".join(guard_lines), grid
 
 
@@ -130,7 +141,8 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=10)
     args = ap.parse_args()
     runs = {name: campaign(name, args.seeds) for name in SCENARIOS}
-    errors, guard, grid = tables(runs)
+    clamped = {name: campaign(name, args.seeds, clamp=True) for name in SCENARIOS}
+    errors, guard, grid = tables(runs, clamped)
     print(f"\nmax |y - y_d| after the fault [mm], without the guard: median [min-max] over "
           f"{args.seeds} seeds (runs that hit an end stop)\n")
     print(errors)

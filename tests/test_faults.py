@@ -271,6 +271,42 @@ def test_the_exhaust_safe_state_vents_both_chambers(bench_fig10):
     assert res["p_N"][-1] < 1.05e5 and res["p_P"][-1] < 1.05e5
 
 
+# a spool seized during the first move (+y), open towards supply (x_P ~ +0.68 V), and a
+# pressure sensor that drops out 0.1 s later, which trips the guard at once
+SEIZED_OPEN = (Fault("valve_p", "stuck", start=1.5), Fault("pressure_p", "dropout", start=1.6))
+
+
+def test_the_dump_valve_vents_a_chamber_that_its_seized_spool_holds_on_supply(fig10):
+    """Exhausting both spools cannot empty chamber P through a spool seized open to supply;
+    the dump valve, venting the supply line, does: both chambers end at P_E."""
+    p_e = fig10.bench.supply.exhaust_pressure
+    ends = {}
+    for safe in ("exhaust", "dump"):
+        exp = run(fig10, *SEIZED_OPEN, guard=Guard(enabled=True, safe_state=safe))
+        assert exp.metrics["guard_trip"]["time_s"] == pytest.approx(1.6)
+        ends[safe] = exp.result["p_P"][-1], exp.result["p_N"][-1]
+    assert ends["exhaust"][0] > 5e5 and ends["exhaust"][1] < p_e + 1e3
+    assert ends["dump"][0] == pytest.approx(p_e, abs=100.0)
+    assert ends["dump"][1] == pytest.approx(p_e, abs=100.0)
+
+
+def test_the_rod_clamp_stops_and_holds_the_carriage(fig10):
+    """Holding (spools centred) lets the seized spool push the carriage into the end stop;
+    with the rod clamp, engaged clamp_delay after the trip, its holding force joins the
+    friction: the carriage stops within millimetres and stays where it stopped."""
+    free = run(fig10, *SEIZED_OPEN, guard=Guard(enabled=True)).metrics
+    assert free["end_stop_impacts_after_fault"] >= 1
+    for safe in ("hold", "dump"):
+        exp = run(fig10, *SEIZED_OPEN, guard=Guard(enabled=True, safe_state=safe, clamp=True,
+                                                   clamp_delay=0.02))
+        trip, res = exp.metrics["guard_trip"], exp.result
+        assert trip["clamp_s"] == pytest.approx(trip["time_s"] + 0.02)
+        assert exp.metrics["end_stop_impacts_after_fault"] == 0
+        assert trip["travel_after_trip_m"] < 5e-3
+        held = res.t >= trip["clamp_s"] + 0.5
+        assert np.all(res["v"][held] == 0.0) and np.ptp(res["y"][held]) == 0.0
+
+
 @pytest.mark.parametrize("name", builtin_scenarios())
 def test_the_guard_never_trips_in_a_fault_free_run(name):
     scn = load_scenario(name)
@@ -386,6 +422,12 @@ def test_a_supply_fault_on_a_measured_map_and_a_level_above_the_supply_are_refus
     check_faults((case("supply loss", 1.0),), fig10.bench, "iso6358")
     with pytest.raises(ParameterError, match="guard.safe_state = 'open'"):
         Guard(enabled=True, safe_state="open")
+    with pytest.raises(ParameterError, match="guard.clamp = 'yes': expected true or false"):
+        Guard(enabled=True, clamp="yes")
+    with pytest.raises(ParameterError,
+                       match=r"guard.clamp_force = -1 N: outside the allowed range \(0, "):
+        Guard(enabled=True, clamp=True, clamp_force=-1.0)
+    assert fig10.replace(**{"guard.clamp": "true"}).guard.clamp is True
 
 
 def test_faults_need_the_compiled_path(fig10):

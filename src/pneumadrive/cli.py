@@ -195,7 +195,9 @@ def _fault_text(m: dict) -> str:
     if "guard_trip" in m:
         trip = m["guard_trip"]
         text += ("guard not tripped; " if trip is None else
-                 f"guard tripped at {trip['time_s']:.3f} s ({trip['reason']}); ")
+                 f"guard tripped at {trip['time_s']:.3f} s ({trip['reason']}"
+                 + (f", clamped at {trip['clamp_s']:.3f} s" if "clamp_s" in trip else "")
+                 + "); ")
     return text
 
 

@@ -345,8 +345,8 @@ class Scenario:
                 _change_moves(data, dotted, value)
             elif head == "faults" and rest in ("case", "start"):
                 fault_case[rest] = value
-            elif dotted == "guard.enabled" and isinstance(value, str):
-                data.setdefault("guard", {})["enabled"] = _boolean(dotted, value)
+            elif dotted in ("guard.enabled", "guard.clamp") and isinstance(value, str):
+                data.setdefault("guard", {})[rest] = _boolean(dotted, value)
             elif head in ("trajectory", "simulation", "identification", "metrics", "initial",
                           "paper", "sensors", "guard") and rest and "." not in rest:
                 if value is None:  # back to the default

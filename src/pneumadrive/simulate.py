@@ -385,7 +385,7 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
                     info["record_every"] = every
                     info["control_sample_time"] = sample_time
             if guarded:
-                info["guard"] = trip_report(GM, float(sample_time))
+                info["guard"] = trip_report(GM, float(sample_time), GD)
         else:
             from .sensing.sensors import start_velocity_stage
 

@@ -21,8 +21,17 @@ Checks (each names its reason in the metrics):
   check that sees a fault of the plant (supply, valve, load) rather than of a sensor.
 
 The safe state: ``hold`` (both spools centred: the chambers nearly sealed, the carriage
-stopped by its air springs; the default) or ``exhaust`` (both chambers vented: no force
-from the air). The guard latches: a real drive needs an operator to reset it.
+stopped by its air springs; the default), ``exhaust`` (both spools to exhaust: no force
+from the air, if the spools obey) or ``dump`` (``exhaust``, and the supply line vented by
+a dump valve upstream of both servovalves, the safety circuit that ISO 4414 asks of a
+pneumatic machine: a seized spool open to supply then vents its chamber through the
+dumped line; the line's volume and the dump valve's own flow limit are not modelled, the
+line is at P_E from the trip on). With ``clamp``, a rod clamp (the mechanical brake of
+a pneumatic positioning axis) also engages ``clamp_delay`` after the trip: its holding
+force ``clamp_force`` adds to the friction's static and sliding forces in both
+directions, so a moving carriage brakes and, once stopped, stays held unless the air
+pushes beyond friction and clamp together. The guard latches: a real drive needs an
+operator to reset it.
 """
 
 from __future__ import annotations
@@ -43,7 +52,9 @@ GUARD_REASONS = {
     6: "pressure_p frozen under an open valve", 7: "pressure_n frozen under an open valve",
     8: "position and velocity inconsistent", 9: "following error beyond the limit",
 }
-SAFE_STATES = ("hold", "exhaust")
+SAFE_STATES = ("hold", "exhaust", "dump")
+#: GUARD.safe of the dump valve's safe state (the loop vents the plant's supply line)
+SAFE_DUMP = SAFE_STATES.index("dump")
 
 
 @dataclass(frozen=True)
@@ -62,10 +73,15 @@ class Guard(_Section):
     window: float = _q("s", 0.0, 10.0, lo_open=True, default=0.05)
     tolerance: float = _q("m", 0.0, 1.0, lo_open=True, default=2e-3)
     following_error: float = _q("m", 0.0, 1.0, default=0.02)
+    clamp: bool = False
+    clamp_force: float = _q("N", 0.0, 1e6, lo_open=True, default=3000.0)
+    clamp_delay: float = _q("s", 0.0, 1.0, default=0.02)
 
     def _check(self) -> None:
         if not isinstance(self.enabled, bool):
             raise ParameterError(f"guard.enabled = {self.enabled!r}: expected true or false")
+        if not isinstance(self.clamp, bool):
+            raise ParameterError(f"guard.clamp = {self.clamp!r}: expected true or false")
         if self.safe_state not in SAFE_STATES:
             raise ParameterError(f"guard.safe_state = {self.safe_state!r}: must be one of "
                                  f"{', '.join(SAFE_STATES)}")
@@ -76,7 +92,8 @@ class Guard(_Section):
 
 GUARD = Record("guard", (
     Slot("enabled", "1", "the guard checks", kind="?"),
-    Slot("safe", "1", "0 hold (spools centred), 1 exhaust", kind="i8"),
+    Slot("safe", "1", "0 hold (spools centred), 1 exhaust, 2 dump (exhaust, supply vented)",
+         kind="i8"),
     Slot("y_low", "m", "lowest plausible position reading"),
     Slot("y_high", "m", "highest plausible position reading"),
     Slot("end_zone", "m", "a reading this close to an end is at the stop"),
@@ -99,6 +116,8 @@ GUARD = Record("guard", (
     Slot("tolerance", "m", "allowed mismatch over a window"),
     Slot("following", "m", "following-error limit (0: off)"),
     Slot("sample_time", "s", "Ts"),
+    Slot("clamp_force", "N", "the rod clamp's holding force (0: no clamp)"),
+    Slot("clamp_samples", "1", "samples from the trip to the clamp's engagement", kind="i8"),
 ))
 GUARD_MEMORY = Record("guard memory", (
     Slot("tripped", "1", "the safe state is latched", kind="?"),
@@ -116,6 +135,7 @@ GUARD_MEMORY = Record("guard memory", (
     Slot("v_sum", "m", "integral of the velocity reading over the window"),
     Slot("n_window", "1", "samples in the window so far", kind="i8"),
     Slot("last_mismatch", "m", "the last window's mismatch beyond the tolerance, or 0"),
+    Slot("clamped", "1", "the rod clamp is engaged", kind="?"),
 ))
 
 
@@ -136,7 +156,9 @@ def pack_guard(guard: Guard | None, bench, sample_time: float):
         p_near=0.1 * (su.supply_pressure - su.exhaust_pressure),
         window=max(2, int(round(g.window / sample_time))), tolerance=g.tolerance,
         following=g.following_error,
-        sample_time=sample_time)
+        sample_time=sample_time,
+        clamp_force=g.clamp_force if g.clamp else 0.0,
+        clamp_samples=int(round(g.clamp_delay / sample_time)))
     return rec, GUARD_MEMORY.zeros()
 
 
@@ -221,11 +243,30 @@ def guard_step(G, M, k, y, v, p_p, p_n, u_p, u_n, y_d):
     return u_p, u_n
 
 
-def trip_report(memory, sample_time: float) -> dict | None:
+@kernel
+def safe_plant(G, M, P, k):
+    """What the tripped guard does beyond the valves' commands, on the plant's record P at
+    sample k: the dump valve vents the supply line; the rod clamp, once engaged, adds its
+    holding force to the friction's static and sliding forces (once)."""
+    if G.safe == SAFE_DUMP:
+        P.p_supply = G.p_exhaust
+    if G.clamp_force > 0.0 and not M.clamped and k >= M.k_trip + G.clamp_samples:
+        M.clamped = True
+        P.fs_pos += G.clamp_force
+        P.fs_neg += G.clamp_force
+        P.fc_pos += G.clamp_force
+        P.fc_neg += G.clamp_force
+
+
+def trip_report(memory, sample_time: float, guard=None) -> dict | None:
     """What the guard did, for the metrics: None (it never tripped) or its time and
-    reason."""
+    reason, and when its rod clamp engaged (``guard``: its packed record)."""
     if not bool(memory["tripped"]):
         return None
-    return {"time_s": round(float(memory["k_trip"]) * sample_time, 9),
-            "reason": GUARD_REASONS[int(memory["reason"])]}
+    out = {"time_s": round(float(memory["k_trip"]) * sample_time, 9),
+           "reason": GUARD_REASONS[int(memory["reason"])]}
+    if bool(memory["clamped"]) and guard is not None:
+        out["clamp_s"] = round(float(memory["k_trip"] + guard["clamp_samples"]) * sample_time,
+                               9)
+    return out
 

@@ -7,7 +7,7 @@ control modules; numba caches that module.
 # <plug-ins>
 # </plug-ins>
 from pneumadrive._compile import kernel
-from pneumadrive.faults.guard import guard_step
+from pneumadrive.faults.guard import guard_step, safe_plant
 from pneumadrive.faults.kernels import stuck_commands
 from pneumadrive.loop.signals import CTL
 from pneumadrive.plant.state import OK, Y, V
@@ -73,6 +73,8 @@ def run_closed_loop(P, T, state, D, M, G, L, K, H, S, SM, noise, ref, sample_tim
         if GD is not None:
             if GD.enabled:
                 u_p, u_n = guard_step(GD, GM, kg, y, v, p_p, p_n, u_p, u_n, ref[0, k])
+                if GM.tripped:  # the dump valve, the rod clamp
+                    safe_plant(GD, GM, P, kg)
         if F is not None:
             u_p, u_n = stuck_commands(F, kg, u_p, u_n)
         record_control(ctl, k, ref, H, y, v, a, p_p, p_n)
