@@ -159,8 +159,21 @@ def test_run_over_seeds_reports_the_spread(tmp_path, capsys):
 
 
 def test_warmup_prepares_a_scenario(capsys):
-    assert main(["warmup", "paper-fig10"]) == 0
+    """It compiles (or finds cached) the scenario's closed loop, and with --faults also
+    the loop with the faults' and the guard's hooks, which a run with neither skips."""
+    from pneumadrive import plugins
+    from pneumadrive.codegen import is_cached
+    from pneumadrive.loop.build import loop_module
+    from pneumadrive.plant.drive import plant_plugins
+
+    assert main(["warmup", "paper-fig10", "--faults"]) == 0
     assert "warm: 1 combinations of plug-ins" in capsys.readouterr().out
+    scn = pd.load_scenario("paper-fig10")
+    info = pd.run_scenario(scn).result.info["plug-ins"]
+    law, supervisor = (plugins.get(role, info[role]) for role in ("law", "supervisor"))
+    for hooks in (False, True):
+        loop = loop_module(*plant_plugins(scn.bench), law, supervisor, hooks=hooks)
+        assert is_cached(loop, "run_closed_loop"), hooks
 
 
 def test_an_unwritable_cache_folder_falls_back_with_a_warning(tmp_path):
