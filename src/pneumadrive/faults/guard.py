@@ -247,7 +247,8 @@ def guard_step(G, M, k, y, v, p_p, p_n, u_p, u_n, y_d):
 def safe_plant(G, M, P, k):
     """What the tripped guard does beyond the valves' commands, on the plant's record P at
     sample k: the dump valve vents the supply line; the rod clamp, once engaged, adds its
-    holding force to the friction's static and sliding forces (once)."""
+    holding force to the friction's static and sliding forces (once): the slots fs_pos,
+    fs_neg, fc_pos, fc_neg that every friction plug-in declares (true stick, LuGre)."""
     if G.safe == SAFE_DUMP:
         P.p_supply = G.p_exhaust
     if G.clamp_force > 0.0 and not M.clamped and k >= M.k_trip + G.clamp_samples:

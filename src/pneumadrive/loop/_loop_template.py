@@ -70,17 +70,15 @@ def run_closed_loop(P, T, state, D, M, G, L, K, H, S, SM, noise, ref, sample_tim
         y, v, a, p_p, p_n = measure_plant(S, SM, noise, k, x, acc, F, kg, sample_time)
         u_p, u_n = control_step(M, G, L, K, H, y, v, a, p_p, p_n, ref[0, k], ref[1, k],
                                 ref[2, k], ref[3, k])
-        if GD is not None:
-            if GD.enabled:
-                u_p, u_n = guard_step(GD, GM, kg, y, v, p_p, p_n, u_p, u_n, ref[0, k])
-                if GM.tripped:  # the dump valve, the rod clamp
-                    safe_plant(GD, GM, P, kg)
+        if GD is not None and GD.enabled:
+            u_p, u_n = guard_step(GD, GM, kg, y, v, p_p, p_n, u_p, u_n, ref[0, k])
+            if GM.tripped:  # the dump valve, the rod clamp
+                safe_plant(GD, GM, P, kg)
         if F is not None:
             u_p, u_n = stuck_commands(F, kg, u_p, u_n)
         record_control(ctl, k, ref, H, y, v, a, p_p, p_n)
-        if GM is not None:
-            if GM.tripped:
-                ctl[CTL.ctrl_mode, k] = GUARD_MODE
+        if GM is not None and GM.tripped:
+            ctl[CTL.ctrl_mode, k] = GUARD_MODE
         if k == n:
             break
         status, x = sample(P, T, S, SM, x, D, acc, k, t, u_p, u_n,

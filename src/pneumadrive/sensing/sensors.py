@@ -245,9 +245,7 @@ def measure(S, memory, noise, k, y, v, acc, p_p, p_n, F, kg, sample_time):
     faults) compiles without them.
     """
     if S.ideal:
-        if F is None:
-            return y, v, acc, p_p, p_n
-        if F.shape[0] == 0:
+        if F is None or F.shape[0] == 0:
             return y, v, acc, p_p, p_n
         return (sensor_reading(F, T_POSITION, kg, sample_time, y),
                 sensor_reading(F, T_VELOCITY, kg, sample_time, v), acc,
