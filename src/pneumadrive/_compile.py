@@ -11,11 +11,14 @@ versions left unused for 30 days are removed.
 """
 
 import os
+import types
 import warnings
 from pathlib import Path
 
 import numba
-from numba import njit
+from numba import config, njit
+from numba.core.caching import NullCache
+from numba.core.registry import CPUDispatcher
 
 from ._cachepath import cache_dir as _cache_dir
 
@@ -90,18 +93,72 @@ if not os.environ.get("NUMBA_CACHE_DIR"):
     _prune(numba.config.CACHE_DIR)
 
 
+class Kernel(CPUDispatcher):
+    """A kernel's dispatcher: called from Python it compiles as numba's ``njit`` does;
+    called from another kernel it compiles a twin without the entry points only Python
+    needs.
+
+    numba compiles every callee as if Python could call it: a CPython wrapper (boxing and
+    unboxing its records and tuples) and a C-callable wrapper, each lowered, optimised
+    and turned into machine code, then never used, since the caller links the callee's
+    code and LLVM inlines it. For the closed loop's ~60 kernels that was a third of a
+    first run's compile (paper-fig10 on an empty cache: 11.9 s -> 7.7 s). The twin (``callee``) is the same function compiled with
+    numba's ``no_cpython_wrapper`` and ``no_cfunc_wrapper``; it is what a caller's type
+    inference compiles and links (``get_call_template``, ``get_overload``), cached on
+    disk under its own name (a Python call never finds a wrapper-less entry in the
+    cache). The code a caller runs is the same: only the unused wrappers are gone.
+    """
+
+    _CALLEE = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
+
+    @property
+    def callee(self) -> CPUDispatcher:
+        """The twin a calling kernel compiles and links (created on first use)."""
+        twin = getattr(self, "_callee", None)
+        if twin is None:
+            fn = self.py_func
+            copy = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__,
+                                      fn.__defaults__, fn.__closure__)
+            copy.__qualname__ = fn.__qualname__ + "__callee"
+            copy.__module__, copy.__doc__ = fn.__module__, fn.__doc__
+            options = dict(self.targetoptions)
+            options.update(self._CALLEE)
+            twin = CPUDispatcher(copy, locals=self.locals, targetoptions=options)
+            if not isinstance(self._cache, NullCache):
+                twin.enable_caching()
+            self._callee = twin
+        return twin
+
+    def get_call_template(self, args, kws):
+        return self.callee.get_call_template(args, kws)
+
+    def get_overload(self, sig):
+        return self.callee.get_overload(sig)
+
+
 def kernel(fn=None, *, inline: bool = False, nogil: bool = False):
-    """Compile ``fn`` as a cached nopython kernel.
+    """Compile ``fn`` as a cached nopython kernel (a :class:`Kernel`).
 
     ``inline=True`` inlines it into its callers at numba's level, which removes the
     reference counting of the arrays it is passed: for the once-per-step functions.
     ``nogil=True`` releases the GIL while it runs, so that threads can run it at once.
+    No kernel gets numba's C-callable wrapper (for ``cfunc`` pointers; nothing here uses
+    one), which is compile time for nothing.
     """
-    options = {"cache": True, "error_model": "numpy"}
+    options = {"error_model": "numpy", "no_cfunc_wrapper": True}
     if inline:
         options["inline"] = "always"
     if nogil:
         options["nogil"] = True
+
+    def build(f):
+        plain = njit(**options)(f)   # numba's own option handling, then its twin class
+        if config.DISABLE_JIT:
+            return plain
+        disp = Kernel(py_func=f, locals=plain.locals, targetoptions=plain.targetoptions)
+        disp.enable_caching()
+        return disp
+
     if fn is None:
-        return lambda f: njit(**options)(f)
-    return njit(**options)(fn)
+        return build
+    return build(fn)

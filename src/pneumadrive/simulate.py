@@ -365,7 +365,7 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
                                hooks=F is not None)
             if not is_cached(loop, "run_closed_loop"):
                 _log.info("compiling the closed loop for friction=%s, flow=%s, chamber=%s, "
-                          "law=%s, supervisor=%s (first run only, about 10 s)", friction.name,
+                          "law=%s, supervisor=%s (first run only, about 6 s)", friction.name,
                           flow.name, chamber.name, spec.law.name, spec.supervisor.name)
             if every == 1 and n + 1 <= _CHUNK and stream is None:  # the whole run, one call
                 ref = _reference(trajectory, n, float(sample_time))
