@@ -39,6 +39,22 @@ def test_the_noise_of_a_sample_depends_only_on_the_seed_and_its_index(start, sam
                               whole[:, start:])
 
 
+@pytest.mark.parametrize("start, samples", [(0, 10 * NOISE_BLOCK + 1), (7, 3 * NOISE_BLOCK)])
+def test_the_noise_drawn_by_threads_is_the_noise_drawn_in_order(monkeypatch, start, samples):
+    """The blocks are drawn by a pool of threads and this one (sensors._noise_pool); the
+    table is the one drawn block after block, in one thread."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    import pneumadrive.sensing.sensors as sensors
+
+    chain = pn.SensorChain(seed=5)
+    with ThreadPoolExecutor(max_workers=3) as pool:
+        monkeypatch.setattr(sensors, "_POOL", [pool])
+        threaded = noise_table(chain, samples, start)
+    monkeypatch.setattr(sensors, "_POOL", [None])
+    np.testing.assert_array_equal(threaded, noise_table(chain, samples, start))
+
+
 def test_a_short_run_is_the_start_of_a_longer_one(fig10):
     """With the bench chain and the same seed, a 20 s run and the first 20 s of a 40 s
     run are the same to the bit (they used to differ: the noise was drawn row by row)."""

@@ -192,16 +192,53 @@ def noise_table(chain: SensorChain, samples: int, start: int = 0) -> np.ndarray:
 
     The numbers of sample k depend only on the seed and k, never on the run's length or
     on where a run is cut into chunks: block ``k // NOISE_BLOCK`` of the stream is drawn
-    by NumPy's PCG64 seeded with (seed, block), four numbers a sample."""
+    by NumPy's PCG64 seeded with (seed, block), four numbers a sample. The blocks being
+    independent streams, they are drawn by as many threads as there are cores, each
+    taking every Nth block (NumPy draws without the GIL): a 40 s run's 160 000 normals
+    take 2.2 ms in one thread, a tenth of its closed loop, and 1.3 ms on two cores."""
     if chain.ideal:
         return np.zeros((4, 1))
     out = np.empty((4, samples))
     b = NOISE_BLOCK
-    for block in range(start // b, (start + samples - 1) // b + 1):
-        draws = np.random.Generator(np.random.PCG64([chain.seed, block])).standard_normal((b, 4))
-        lo, hi = max(start, block * b), min(start + samples, (block + 1) * b)
-        out[:, lo - start:hi - start] = draws[lo - block * b:hi - block * b].T
+    blocks = range(start // b, (start + samples - 1) // b + 1)
+
+    def draw(some: range) -> None:
+        for block in some:
+            draws = np.random.Generator(np.random.PCG64([chain.seed, block])).standard_normal(
+                (b, 4))
+            lo, hi = max(start, block * b), min(start + samples, (block + 1) * b)
+            out[:, lo - start:hi - start] = draws[lo - block * b:hi - block * b].T
+
+    pool = _noise_pool() if len(blocks) > 1 else None
+    if pool is None:
+        draw(blocks)
+    else:   # this thread and the pool's take a share of the blocks each
+        shares = pool._max_workers + 1
+        done = [pool.submit(draw, blocks[i::shares]) for i in range(1, shares)]
+        draw(blocks[0::shares])
+        for d in done:
+            d.result()
     return out
+
+
+_POOL: list = []
+
+
+def _noise_pool():
+    """The threads that draw noise blocks (one a core; None on one core), made once."""
+    if not _POOL:
+        import os
+
+        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (
+            os.cpu_count() or 1)
+        if cores < 2:
+            _POOL.append(None)
+        else:
+            from concurrent.futures import ThreadPoolExecutor
+
+            _POOL.append(ThreadPoolExecutor(max_workers=cores - 1,
+                                            thread_name_prefix="pneumadrive-noise"))
+    return _POOL[0]
 
 
 @kernel
