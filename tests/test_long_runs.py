@@ -185,3 +185,28 @@ def test_a_stream_needs_the_compiled_path(fig10):
     scn, model = fig10
     with pytest.raises(pn.ParameterError, match="stream: needs a built-in controller"):
         _run(scn, model, compiled=False, stream=Stream(40_001))
+
+
+def _put_noise_sum(queue, seed):
+    queue.put(float(noise_table(pn.SensorChain(seed=seed), 5 * NOISE_BLOCK).sum()))
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="fork")
+def test_a_process_forked_after_the_noise_threads_draws_its_own_noise():
+    """A forked process (a campaign's worker) has none of the parent's noise threads: it
+    makes its own pool instead of waiting forever on the parent's (it used to hang)."""
+    import multiprocessing
+
+    import pneumadrive.sensing.sensors as sensors
+
+    expected = float(noise_table(pn.SensorChain(seed=3), 5 * NOISE_BLOCK).sum())
+    assert sensors._POOL and sensors._POOL[0] is not None   # the pool exists here
+    context = multiprocessing.get_context("fork")
+    queue = context.Queue()
+    child = context.Process(target=_put_noise_sum, args=(queue, 3))
+    child.start()
+    child.join(60)
+    if child.is_alive():
+        child.kill()
+        pytest.fail("the forked process waited on its parent's noise threads")
+    assert queue.get(timeout=10) == expected

@@ -116,6 +116,16 @@ def flat_metrics(metrics: dict) -> dict:
     return out
 
 
+def _run_chunk_in_worker(data_json: str, tasks: list[Task],
+                         series_dir: str | None = None) -> list[dict]:
+    """run_chunk in a worker process: one of as many as there are cores, so that its runs
+    draw their noise in one thread (sensors.noise_table would use a thread a core)."""
+    from ..sensing.sensors import draw_noise_in_one_thread
+
+    draw_noise_in_one_thread()
+    return run_chunk(data_json, tasks, series_dir)
+
+
 def run_chunk(data_json: str, tasks: list[Task], series_dir: str | None = None) -> list[dict]:
     """Run tasks on the scenario (as JSON): their rows (and, with ``series_dir``, each
     run's time series as ``run-<id>.npz`` there)."""
@@ -209,7 +219,8 @@ def _execute(data_json: str, chunks: list[list[Task]], *, workers: int,
     context = multiprocessing.get_context("fork" if sys.platform != "win32" else "spawn")
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
     try:
-        futures = [pool.submit(run_chunk, data_json, chunk, series_dir) for chunk in chunks]
+        futures = [pool.submit(_run_chunk_in_worker, data_json, chunk, series_dir)
+                   for chunk in chunks]
         for future in as_completed(futures):
             yield future.result()
     finally:
@@ -237,7 +248,7 @@ def _on_dask(data_json: str, chunks: list[list[Task]], scheduler: str,
     else:
         client = Client(scheduler)
     try:
-        futures = [client.submit(run_chunk, data_json, chunk, series_dir, pure=False)
+        futures = [client.submit(_run_chunk_in_worker, data_json, chunk, series_dir, pure=False)
                    for chunk in chunks]
         for future in as_completed(futures):
             yield future.result()

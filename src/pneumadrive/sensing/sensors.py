@@ -23,6 +23,7 @@ run of any length and in the steppable Drive. ``ideal`` sensors give the exact s
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -222,13 +223,25 @@ def noise_table(chain: SensorChain, samples: int, start: int = 0) -> np.ndarray:
 
 
 _POOL: list = []
+_FORK_HOOK: list = []
+
+
+def draw_noise_in_one_thread() -> None:
+    """From now on this process draws noise tables in its own thread only (a campaign's
+    worker, one of a process a core)."""
+    if _POOL and _POOL[0] is not None:
+        _POOL[0].shutdown(wait=False)
+    _POOL[:] = [None]
 
 
 def _noise_pool():
-    """The threads that draw noise blocks (one a core; None on one core), made once."""
+    """The threads that draw noise blocks (one a core but this one's; None on one core),
+    made once a process: a process forked from this one (a campaign's worker) has none
+    of its threads, so it makes its own (os.register_at_fork)."""
     if not _POOL:
-        import os
-
+        if hasattr(os, "register_at_fork") and not _FORK_HOOK:
+            os.register_at_fork(after_in_child=_POOL.clear)
+            _FORK_HOOK.append(True)
         cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (
             os.cpu_count() or 1)
         if cores < 2:
