@@ -99,3 +99,35 @@ def test_on_a_first_run_the_drawing_process_compiles_the_small_kernels(tmp_path)
     names = {p.name.split("-")[0] for p in tmp_path.glob("**/*.nbi")}
     assert {"_csvformat._format_rows", "metrics._statistics", "metrics._bursts"} <= names
     assert first == ["True"] and again == ["False"]
+
+
+def test_a_first_run_compiles_the_integrator_in_the_drawing_process(tmp_path):
+    """On an empty cache, `pneumadrive run` has its drawing process compile the
+    integrator (Figures.compile_ahead) while it compiles the rest, and says so; the run
+    is the run a warm cache gives, file for file but the figure's timing."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR",
+                                                             "PNEUMADRIVE_FIGURES")}
+    env["XDG_CACHE_HOME"] = str(tmp_path / "cache")
+
+    def run(out):
+        return subprocess.run([sys.executable, "-m", "pneumadrive.cli", "run", "paper-fig10",
+                               "--out", str(tmp_path / out)], env=env, capture_output=True,
+                              text=True, timeout=600, check=True)
+
+    first = run("first")
+    assert "its integrator in a second process" in first.stderr
+    assert any((tmp_path / "cache").glob("**/pneumadrive_plant_*.rk4_step__callee-*.nbi"))
+    again = run("again")
+    assert "compiling" not in again.stderr
+    for name in ("metrics.json", "timeseries.csv", "events.csv"):
+        a, b = (tmp_path / out / name for out in ("first", "again"))
+        if name == "metrics.json":
+            assert json.loads(a.read_text()) == json.loads(b.read_text())
+        else:
+            assert a.read_bytes() == b.read_bytes(), name
+    assert (tmp_path / "first" / "figure.png").stat().st_size > 10_000

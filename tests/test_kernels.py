@@ -6,7 +6,9 @@ import subprocess
 import sys
 import textwrap
 
-from pneumadrive._compile import Kernel, kernel
+import numpy as np
+
+from pneumadrive._compile import Kernel, await_compiled, kernel
 
 
 @kernel
@@ -69,3 +71,53 @@ def test_a_twin_cached_on_disk_is_never_what_a_python_call_loads(tmp_path):
     code = ("import twinmod as m; print(m.inner(3.0, 2.0), m.outer(3.0), "
             "sum(m.inner.stats.cache_hits.values()), sum(m.outer.stats.cache_hits.values()))")
     assert python(code).split() == ["7.0", "6.0", "0", "1"]  # compiled; loaded from disk
+
+
+def _uncached(fn) -> Kernel:
+    """A Kernel with no disk cache, so that every process (and test run) compiles it."""
+    return Kernel(py_func=fn, locals={}, targetoptions={"nopython": True})
+
+
+def test_a_compile_waits_once_for_the_kernels_another_process_compiles():
+    leaf = _uncached(lambda a: a + 1.0)
+    leaf.py_func.__name__ = "leaf"
+
+    def root(a):
+        return leaf(a) * 2.0
+
+    root = _uncached(root)
+    calls = []
+    await_compiled(__name__, ("leaf", "other"), lambda: calls.append(len(leaf.callee.overloads)))
+    assert root(1.0) == 4.0
+    assert calls == [0]                       # before the twin was compiled, not after
+    assert root(np.float32(2.0)) == 6.0       # another signature: no second wait
+    assert calls == [0] and len(leaf.callee.overloads) == 2
+
+
+def test_the_integrator_compiled_ahead_is_what_the_closed_loop_loads(tmp_path):
+    """compile_plant_ahead types the integrator's kernels as run_closed_loop calls them:
+    a process compiling the closed loop afterwards loads them from the cache (a hit for
+    each, no miss); if the types differed, it would compile its own (a miss)."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+
+    def python(code: str) -> str:
+        done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                              text=True, timeout=300)
+        assert done.returncode == 0, done.stderr
+        return done.stdout.strip()
+
+    ahead = ("import pneumadrive as pn; from pneumadrive.loop.build import compile_plant_ahead;"
+             " print(compile_plant_ahead(pn.load_scenario('paper-fig10').bench))")
+    plant = python(ahead)
+    loop = textwrap.dedent(f"""
+        import sys
+        import pneumadrive as pn
+        from pneumadrive.loop.build import AHEAD
+        pn.run_scenario(pn.load_scenario("paper-fig10"))
+        m = sys.modules["{plant}"]
+        for name in AHEAD:
+            s = getattr(m, name).callee.stats
+            print(name, sum(s.cache_hits.values()), sum(s.cache_misses.values()))
+    """)
+    lines = python(loop).splitlines()
+    assert lines == ["rk4_step 1 0", "_advance_with_events 1 0"]

@@ -93,6 +93,31 @@ if not os.environ.get("NUMBA_CACHE_DIR"):
     _prune(numba.config.CACHE_DIR)
 
 
+#: (module, kernel) -> what to call before this process compiles that kernel's twin
+_AWAITED: dict = {}
+
+
+def await_compiled(module: str, names, wait) -> None:
+    """Before this process compiles the twin of any of the kernels ``names`` of
+    ``module``, call ``wait()``, once: another process is compiling them into the disk
+    cache, and waiting for it costs less than compiling them again."""
+    for name in names:
+        _AWAITED[(module, name)] = wait
+
+
+def awaiting() -> bool:
+    """Whether another process is compiling kernels this one will wait for."""
+    return bool(_AWAITED)
+
+
+def _await(key) -> None:
+    wait = _AWAITED.pop(key, None)
+    if wait is not None:
+        for other in [k for k, w in _AWAITED.items() if w is wait]:
+            del _AWAITED[other]
+        wait()
+
+
 class Kernel(CPUDispatcher):
     """A kernel's dispatcher: called from Python it compiles as numba's ``njit`` does;
     called from another kernel it compiles a twin without the entry points only Python
@@ -130,6 +155,8 @@ class Kernel(CPUDispatcher):
         return twin
 
     def get_call_template(self, args, kws):
+        if _AWAITED:
+            _await((self.py_func.__module__, self.py_func.__name__))
         return self.callee.get_call_template(args, kws)
 
     def get_overload(self, sig):

@@ -204,7 +204,9 @@ def _fault_text(m: dict) -> str:
 def _cmd_run(args) -> int:
     from ._figures import Figures
 
-    with Figures() as figures:  # its process imports matplotlib while this one simulates
+    # its process imports matplotlib while this one simulates; on a first run it also
+    # compiles the integrator while this one compiles the rest (Figures.compile_ahead)
+    with Figures(ahead=True) as figures:
         return _run(args, figures)
 
 
@@ -214,6 +216,7 @@ def _run(args, figures) -> int:
 
     scn = _with_sensors(_load(args.scenario, _settings(args.set), args.allow_poor_fit),
                         args.sensors)
+    figures.compile_ahead(scn.bench)
     if args.seeds < 1:
         raise ParameterError(f"--seeds = {args.seeds}: must be >= 1")
     if args.seeds > 1 and scn.sensors.ideal:

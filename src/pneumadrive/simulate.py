@@ -364,9 +364,12 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
             loop = loop_module(friction, flow, chamber, spec.law, spec.supervisor,
                                hooks=F is not None)
             if not is_cached(loop, "run_closed_loop"):
+                from ._compile import awaiting
+
                 _log.info("compiling the closed loop for friction=%s, flow=%s, chamber=%s, "
-                          "law=%s, supervisor=%s (first run only, about 6 s)", friction.name,
-                          flow.name, chamber.name, spec.law.name, spec.supervisor.name)
+                          "law=%s, supervisor=%s (first run only, about %s)", friction.name,
+                          flow.name, chamber.name, spec.law.name, spec.supervisor.name,
+                          "5 s; its integrator in a second process" if awaiting() else "6 s")
             if every == 1 and n + 1 <= _CHUNK and stream is None:  # the whole run, one call
                 ref = _reference(trajectory, n, float(sample_time))
                 noise = noise_table(chain, n + 1)

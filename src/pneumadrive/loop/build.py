@@ -85,3 +85,41 @@ def loop_module(friction: PlugIn, flow: PlugIn, chamber: PlugIn, law: PlugIn,
     text = header + fill(text, "plug-ins", lines)
     return load("loop", text, [friction, flow, chamber, law, supervisor])
 
+
+
+#: the plant's kernels a closed loop's compile waits for when another process compiles
+#: them ahead (compile_plant_ahead): the integrator's step and the step with events, with
+#: everything they call, about half of what the closed loop's compile takes
+AHEAD = ("rk4_step", "_advance_with_events")
+
+
+def compile_plant_ahead(bench) -> str:
+    """Compile the integrator's kernels (:data:`AHEAD`, with their callees) for
+    ``bench`` into the disk cache, typed as the closed loop calls them; returns the plant
+    module's name.
+
+    The types are those ``advance`` passes in ``run_closed_loop``: the state tuple, the
+    friction mode as the discrete record holds it, floats, the plant's record and flow
+    table, the event buffer. A record's type depends on the plug-ins' layouts, not on the
+    values, so a default state gives it. Another process compiling the closed loop for
+    this bench then loads these kernels from the cache instead of compiling them
+    (tests/test_kernels.py checks that it does, which checks the types); the command
+    line's drawing process runs this on a first run (:mod:`pneumadrive._figures`).
+    """
+    import numba
+    import numpy as np
+
+    from ..plant.drive import pack, plant_plugins
+    from ..plant.state import DISCRETE, NX
+
+    plant = plant_module(*plant_plugins(bench))
+    t_s = bench.supply.supply_temperature
+    P, T = pack(bench, t_s, t_s)
+    D = DISCRETE.pack(mode=0, stop=0, u_in_p=0.0, u_in_n=0.0)
+    f8 = numba.float64
+    x, p, t, d = numba.types.UniTuple(f8, NX), numba.typeof(P), numba.typeof(T), numba.typeof(D)
+    events = tuple(numba.typeof(a) for a in (np.empty(1), np.empty(1, dtype=np.int64),
+                                             np.zeros(1, dtype=np.int64)))
+    plant.rk4_step.callee.compile((x, d.typeof("mode"), f8, f8, f8, p, t))
+    plant._advance_with_events.callee.compile((x, d, f8, f8, f8, f8, p, t) + events)
+    return plant.__name__
