@@ -189,27 +189,37 @@ def _plain(value):
 
 
 # the kernels a run calls after its closed loop: on a first run (an empty cache), the
-# drawing process compiles them while the first one compiles the loop (6 to 9 s), and the
-# first one then loads them from the cache instead of compiling them (2.5 to 3 s)
+# drawing process compiles them while the first one compiles the loop, and the first one
+# then loads them from the cache instead of compiling them (2.8 s on this machine)
 _SMALL = ("_csvformat._format_rows", "metrics._statistics", "metrics._bursts")
+_METRICS = _SMALL[1:]
 
 
-def _compile_small_kernels() -> None:
+def _compile_small_kernels(names=_SMALL) -> None:
+    """Compile those of the kernels ``names`` (of _SMALL) the cache does not hold."""
     from ._cachepath import cache_dir
 
     folder = Path(cache_dir())
-    if all(any(folder.glob(f"**/{name}-*.nbi")) for name in _SMALL):
+    names = [n for n in names if not any(folder.glob(f"**/{n}-*.nbi"))]
+    if not names:
         return  # the usual case: nothing to compile, numba is never imported here
     import numpy as np
 
     from . import _compile  # noqa: F401  (numba, configured as the first process has it)
-    from ._csvformat import _format_rows
-    from .metrics import _bursts, _statistics
 
     x = np.zeros(4)
-    _format_rows(np.zeros((2, 3)), np.empty(128, np.uint8))
-    _statistics(x, x, x, x, x, x, x, x, np.zeros((1, 2), np.int64), 0, 1, 0.0, 1.0)
-    _bursts(x, 0, 4, 1.0, 1, 1)
+    if "_csvformat._format_rows" in names:
+        from ._csvformat import _format_rows
+
+        _format_rows(np.zeros((2, 3)), np.empty(128, np.uint8))
+    if "metrics._statistics" in names:
+        from .metrics import _statistics
+
+        _statistics(x, x, x, x, x, x, x, x, np.zeros((1, 2), np.int64), 0, 1, 0.0, 1.0)
+    if "metrics._bursts" in names:
+        from .metrics import _bursts
+
+        _bursts(x, 0, 4, 1.0, 1, 1)
 
 
 def _cold_cache() -> bool:
@@ -273,8 +283,13 @@ def main() -> int:
 
         threading.Thread(target=read, name="pneumadrive-figures-stdin", daemon=True).start()
         ahead_done.wait()
+        # then what the first process calls next, the metrics' kernels; the CSV writer's
+        # it reaches before this process could compile it, so it compiles that one itself
+        _compile_small_kernels(_METRICS)
+        small = _METRICS
     else:
         threading.Thread(target=read, name="pneumadrive-figures-stdin", daemon=True).start()
+        small = _SMALL
 
     import matplotlib  # noqa: F401
 
@@ -283,7 +298,7 @@ def main() -> int:
 
     canvas = plots._experiment_canvas()  # built while the first process computes
     ahead_done.wait()
-    _compile_small_kernels()
+    _compile_small_kernels(small)
 
     for job in iter(jobs.get, None):
         try:
