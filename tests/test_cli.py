@@ -176,6 +176,31 @@ def test_warmup_prepares_a_scenario(capsys):
         assert is_cached(loop, "run_closed_loop"), hooks
 
 
+def test_after_warmup_a_run_compiles_nothing(tmp_path):
+    """On an empty cache, `warmup paper-fig10` leaves nothing for `run paper-fig10` (its
+    CSV, metrics and figure) to compile: numba reports no compile in the run's process."""
+    import os
+    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR",)}
+    env["XDG_CACHE_HOME"] = str(tmp_path / "cache")
+    env["PNEUMADRIVE_FIGURES"] = "inline"   # everything in the one process watched
+    subprocess.run([sys.executable, "-m", "pneumadrive.cli", "warmup", "paper-fig10"],
+                   env=env, check=True, capture_output=True, timeout=600)
+    code = ("import sys\n"
+            "from numba.core import event\n"
+            "names = []\n"
+            "class Seen(event.Listener):\n"
+            "    def on_start(self, e): names.append(e.data['dispatcher'].py_func.__name__)\n"
+            "    def on_end(self, e): pass\n"
+            "event.register('numba:compile', Seen())\n"
+            "from pneumadrive.cli import main\n"
+            f"main(['run', 'paper-fig10', '--out', {str(tmp_path / 'out')!r}])\n"
+            "print(names)\n")
+    out = subprocess.run([sys.executable, "-c", code], env=env, check=True,
+                         capture_output=True, text=True, timeout=600)
+    assert out.stdout.strip().splitlines()[-1] == "[]"
+    assert (tmp_path / "out" / "timeseries.csv").exists()
+
+
 def test_an_unwritable_cache_folder_falls_back_with_a_warning(tmp_path):
     import os
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}

@@ -427,6 +427,9 @@ def _cmd_warmup(args) -> int:
                 run_scenario(short.with_sensors(chain).replace(**{"guard.enabled": "true"}))
         print(f"ready: {name}", file=sys.stderr)
     simulate(load_scenario(names[0]).bench, np.zeros((10, 2)))
+    from ._figures import _compile_small_kernels
+
+    _compile_small_kernels()  # the CSV writer's (a run writes one) and the metrics'
     print(f"warm: {len(seen)} combinations of plug-ins and the open loop, "
           f"{time.perf_counter() - t0:.1f} s")
     return 0
