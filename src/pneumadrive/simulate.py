@@ -32,6 +32,7 @@ from .plant.state import (DISCRETE, EVENT_BUFFER_FULL, EVENT_NAMES, EVENT_NOT_LO
                           MAX_EVENTS_PER_STEP,
                           NON_FINITE, NON_POSITIVE_PRESSURE, NX, OK, PN, PP, STATE, TH_N, TH_P,
                           TOO_MANY_EVENTS, V, Y)
+from ._spare import Spare
 from .result import Event, Result
 from .faults import NO_FAULTS, check_faults, pack_faults, pack_guard
 from .faults.guard import trip_report
@@ -373,8 +374,9 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
             if every == 1 and n + 1 <= _CHUNK and stream is None:  # the whole run, one call
                 ref = _reference(trajectory, n, float(sample_time))
                 noise = noise_table(chain, n + 1)
-                out = SIGNALS.empty(n + 1)
-                ctl = CONTROL_SIGNALS.empty(n + 1)
+                # memory a dropped run's Result held, if nobody holds it now (_spare)
+                out = _OUT.get(n + 1, lambda: SIGNALS.empty(n + 1))
+                ctl = _CTL.get(n + 1, lambda: CONTROL_SIGNALS.empty(n + 1))
                 status, k = loop.run_closed_loop(
                     P, T, x, D, spec.model, spec.gains, spec.memory, spec.constants,
                     spec.state, S, SM, noise, ref, float(sample_time), substeps, out, ctl,
@@ -410,6 +412,10 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
     return _result(out, ctl, ev_t[: ev_count[0]], ev_kind[: ev_count[0]],
                    sample_time * record_every, info, internal_state=internal_state)
 
+
+#: the whole-run path's recorded tables, made again only while a caller holds the last
+_OUT = Spare()
+_CTL = Spare()
 
 #: samples in a chunk of a long run: a run of more samples, or one that keeps every Nth
 #: sample, goes chunk by chunk (a multiple of N is taken), so that its reference and noise

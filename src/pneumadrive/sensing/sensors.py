@@ -30,6 +30,7 @@ from typing import ClassVar
 import numpy as np
 
 from .._compile import kernel
+from .._spare import Spare
 from ..faults.kernels import (T_POSITION, T_PRESSURE_N, T_PRESSURE_P, T_VELOCITY,
                               sensor_reading)
 from ..errors import ParameterError
@@ -199,7 +200,8 @@ def noise_table(chain: SensorChain, samples: int, start: int = 0) -> np.ndarray:
     take 2.2 ms in one thread, a tenth of its closed loop, and 1.3 ms on two cores."""
     if chain.ideal:
         return np.zeros((4, 1))
-    out = np.empty((4, samples))
+    # the table a finished run drew, if nobody holds it now (pneumadrive._spare)
+    out = _NOISE.get(samples, lambda: np.empty((4, samples)))
     b = NOISE_BLOCK
     blocks = range(start // b, (start + samples - 1) // b + 1)
 
@@ -224,6 +226,7 @@ def noise_table(chain: SensorChain, samples: int, start: int = 0) -> np.ndarray:
 
 _POOL: list = []
 _FORK_HOOK: list = []
+_NOISE = Spare()
 
 
 def draw_noise_in_one_thread() -> None:
