@@ -78,7 +78,7 @@ def overhead(scn, runs: int) -> None:
     loop_module = simulate_module.loop_module
     saved = (simulate_module.loop_module, simulate_module.noise_table,
              metrics_module.compute_metrics)
-    simulate_module.loop_module = lambda *a: Timed(loop_module(*a))
+    simulate_module.loop_module = lambda *a, **k: Timed(loop_module(*a, **k))
     simulate_module.noise_table = timer("noise", simulate_module.noise_table)
     from pneumadrive.campaign import runner
 

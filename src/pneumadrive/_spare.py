@@ -1,6 +1,6 @@
 """Arrays that a run fills again once nobody else holds them.
 
-A 40 s run fills 11.5 MB of signals and noise. Fresh from the allocator, that memory is
+A 40 s run fills 9.6 MB of signals and noise. Fresh from the allocator, that memory is
 faulted in page by page as the loop first writes it: 3 to 4 ms of the loop's 20 on this
 machine, where the same writes into memory already mapped take 0.4 ms. Runs in a loop
 (a campaign, a sweep, a benchmark) drop each Result before the next run; its arrays can
