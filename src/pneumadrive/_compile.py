@@ -127,11 +127,13 @@ class Kernel(CPUDispatcher):
     unboxing its records and tuples) and a C-callable wrapper, each lowered, optimised
     and turned into machine code, then never used, since the caller links the callee's
     code and LLVM inlines it. For the closed loop's ~60 kernels that was a third of a
-    first run's compile (paper-fig10 on an empty cache: 11.9 s -> 7.7 s). The twin (``callee``) is the same function compiled with
-    numba's ``no_cpython_wrapper`` and ``no_cfunc_wrapper``; it is what a caller's type
+    first run's compile (paper-fig10 on an empty cache: 11.9 s -> 7.7 s).
+
+    The twin (``callee``) is the same function compiled with numba's
+    ``no_cpython_wrapper`` and ``no_cfunc_wrapper``. It is what a caller's type
     inference compiles and links (``get_call_template``, ``get_overload``), cached on
-    disk under its own name (a Python call never finds a wrapper-less entry in the
-    cache). The code a caller runs is the same: only the unused wrappers are gone.
+    disk under its own name, so that a Python call never finds a wrapper-less entry in
+    the cache. The code a caller runs is the same: only the unused wrappers are gone.
     """
 
     _CALLEE = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}

@@ -28,9 +28,12 @@ class Spare:
     def get(self, key, make: Callable[[], np.ndarray]) -> np.ndarray:
         """An array for ``key``: the spare one if only this pool held it, else make()."""
         a = self._arrays.pop(key, None)
-        # popped, ``a`` is referenced by this frame and by getrefcount's argument alone
-        # unless something else (a Result's view, another thread) holds it
-        if a is None or sys.getrefcount(a) > 2:
+        # popped, ``a`` is referenced by this frame alone unless something else (a
+        # Result's view, another thread) holds it; what "alone" counts is measured on an
+        # object held the same way, not assumed (interpreters count borrowed references
+        # differently)
+        probe = object()
+        if a is None or sys.getrefcount(a) > sys.getrefcount(probe):
             a = make()
         self._arrays[key] = a
         while len(self._arrays) > self._keep:

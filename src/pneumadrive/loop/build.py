@@ -86,7 +86,6 @@ def loop_module(friction: PlugIn, flow: PlugIn, chamber: PlugIn, law: PlugIn,
     return load("loop", text, [friction, flow, chamber, law, supervisor])
 
 
-
 #: the plant's kernels a closed loop's compile waits for when another process compiles
 #: them ahead (compile_plant_ahead): the integrator's step and the step with events, with
 #: everything they call, about half of what the closed loop's compile takes
