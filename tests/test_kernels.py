@@ -1,6 +1,7 @@
 """The kernels' dispatcher (pneumadrive._compile.Kernel): a kernel called by a kernel is
 compiled without the entry points only Python needs, and that never reaches Python."""
 
+import inspect
 import os
 import subprocess
 import sys
@@ -39,24 +40,16 @@ def test_a_kernel_called_by_a_kernel_compiles_its_twin_without_the_python_wrappe
     assert _has_python_entry(own)
 
 
-MODULE = '''
-from pneumadrive._compile import kernel
-
-@kernel
-def inner(a, b):
-    return a * b + 1.0
-
-@kernel
-def outer(x):
-    return inner(x, 2.0) - 1.0
-'''
+# the two kernels above, as a module of their own for other processes
+MODULE = "from pneumadrive._compile import kernel\n\n\n" + "\n\n".join(
+    inspect.getsource(f.py_func) for f in (_inner, _outer))
 
 
 def test_a_twin_cached_on_disk_is_never_what_a_python_call_loads(tmp_path):
     """A process that compiled only the twin leaves it in the cache; the next process's
     Python call of the same function and signature compiles its own entry point (if it
     loaded the twin's, the call would jump to address 0)."""
-    (tmp_path / "twinmod.py").write_text(textwrap.dedent(MODULE))
+    (tmp_path / "twinmod.py").write_text(MODULE)
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"),
                PYTHONPATH=os.pathsep.join([str(tmp_path), *sys.path]))
 
@@ -66,10 +59,11 @@ def test_a_twin_cached_on_disk_is_never_what_a_python_call_loads(tmp_path):
         assert done.returncode == 0, done.stderr
         return done.stdout.strip()
 
-    assert python("import twinmod; print(twinmod.outer(3.0))") == "6.0"
-    assert any("inner__callee" in p.name for p in (tmp_path / "cache").rglob("*.nbi"))
-    code = ("import twinmod as m; print(m.inner(3.0, 2.0), m.outer(3.0), "
-            "sum(m.inner.stats.cache_hits.values()), sum(m.outer.stats.cache_hits.values()))")
+    assert python("import twinmod; print(twinmod._outer(3.0))") == "6.0"
+    assert any("_inner__callee" in p.name for p in (tmp_path / "cache").rglob("*.nbi"))
+    code = ("import twinmod as m; print(m._inner(3.0, 2.0), m._outer(3.0), "
+            "sum(m._inner.stats.cache_hits.values()), "
+            "sum(m._outer.stats.cache_hits.values()))")
     assert python(code).split() == ["7.0", "6.0", "0", "1"]  # compiled; loaded from disk
 
 

@@ -275,21 +275,20 @@ def main() -> int:
             ahead_done.set()
             jobs.put(None)
 
-    if not ahead_done.is_set() and _cold_cache():
+    cold = not ahead_done.is_set() and _cold_cache()
+    if cold:
+        from . import _compile  # noqa: F401  (numba, loaded as the first process loads it)
+    threading.Thread(target=read, name="pneumadrive-figures-stdin", daemon=True).start()
+    small = _SMALL
+    if cold:
         # a first run on an empty cache: the integrator's compile is what the first
-        # process will wait for, so it goes first (numba loaded as the first process
-        # loads it), and matplotlib after (the figure is wanted seconds later)
-        from . import _compile  # noqa: F401
-
-        threading.Thread(target=read, name="pneumadrive-figures-stdin", daemon=True).start()
+        # process will wait for, so it goes first, and matplotlib after (the figure is
+        # wanted seconds later); then what the first process calls next, the metrics'
+        # kernels (the CSV writer's it reaches before this process could compile it, so
+        # it compiles that one itself)
         ahead_done.wait()
-        # then what the first process calls next, the metrics' kernels; the CSV writer's
-        # it reaches before this process could compile it, so it compiles that one itself
         _compile_small_kernels(_METRICS)
         small = _METRICS
-    else:
-        threading.Thread(target=read, name="pneumadrive-figures-stdin", daemon=True).start()
-        small = _SMALL
 
     import matplotlib  # noqa: F401
 
