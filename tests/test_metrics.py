@@ -155,3 +155,68 @@ def test_metrics_without_samples_are_null_with_the_reason_not_zero():
     assert m["max_dynamic_error_m"] is None and m["mean_static_error_m"] is None
     assert m["static_metrics_missing"].startswith("no static phase")
     assert pn.run_scenario(scn).metrics["static_metrics_missing"] is None
+
+
+def _sequential_statistics(t, y, y_m, y_d, v_d, p_p, p_n, f_a, phases, settle, m, lo, hi):
+    """metrics._statistics written as plain loops, sample by sample (what a compiled pass
+    did before): the reference the NumPy passes are checked against."""
+    dyn = max((abs(y[k] - y_d[k]) for k in range(t.size) if v_d[k] != 0.0), default=0.0)
+    dyn_m = max((abs(y_m[k] - y_d[k]) for k in range(t.size) if v_d[k] != 0.0), default=0.0)
+    stats = np.zeros((len(phases), 8))
+    for q, (i0, i1) in enumerate(phases):
+        stats[q, 7] = min(min(hi - f_a[k], f_a[k] - lo) for k in range(i0, i1))
+        j0 = min(i0 + settle, i1)
+        n = i1 - j0
+        if n < 2:
+            continue
+        ks = range(j0, i1)
+        stats[q, 0] = n
+        stats[q, 1] = sum(abs(y[k] - y_d[k]) for k in ks)
+        stats[q, 2] = sum(abs(y_m[k] - y_d[k]) for k in ks)
+        t_mean = sum(t[k] for k in ks) / n
+        w = m if n >= m else 1
+        for c, p in ((0, p_p), (1, p_n)):
+            tv = sum(abs(p[k + w] - p[k]) for k in range(j0, i1 - w))
+            stats[q, 3 + c] = tv / w / (t[i1 - 1] - t[j0])
+            p_mean = sum(p[k] for k in ks) / n
+            stats[q, 5 + c] = (sum((t[k] - t_mean) * (p[k] - p_mean) for k in ks)
+                               / sum((t[k] - t_mean) ** 2 for k in ks))
+    return dyn, dyn_m, stats
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_the_statistics_are_the_sample_by_sample_ones(seed):
+    """Random signals and phases (one shorter than the settling time, one shorter than
+    the smoothing window included): the NumPy passes give what plain loops give."""
+    from pneumadrive.metrics import _statistics
+
+    rng = np.random.default_rng(seed)
+    n = 3000
+    t = np.arange(n) * TS
+    sig = [rng.standard_normal(n).cumsum() * s for s in (1e-4, 1e-4, 1e-4, 1.0, 1e3, 1e3, 50)]
+    y, y_m, y_d, v_d, p_p, p_n, f_a = sig
+    v_d = np.where(rng.random(n) < 0.3, v_d, 0.0)
+    phases = [(10, 900), (900, 905), (1200, 1260), (1300, 2999)]
+    args = (t, y, y_m, y_d, v_d, p_p, p_n, f_a, phases, 50, 100, -40.0, 35.0)
+    dyn, dyn_m, stats = _statistics(*args)
+    ref = _sequential_statistics(*args)
+    assert dyn == ref[0] and dyn_m == ref[1]       # maxima and minima: exact
+    assert stats[:, [0, 7]].tolist() == ref[2][:, [0, 7]].tolist()
+    np.testing.assert_allclose(stats, ref[2], rtol=1e-9, atol=0.0)
+
+
+def test_the_metrics_have_the_same_bits_wherever_the_signals_lie():
+    """The same signals at other places in memory (each copied to a buffer at another
+    offset): the same metrics to the bit (NumPy's pairwise sums group by length only)."""
+    t, s = experiment()
+    rng = np.random.default_rng(3)
+    s["y"] = s["y"] + 1e-4 * rng.standard_normal(t.size)
+    s["p_P"] = s["p_P"] + 3e3 * rng.standard_normal(t.size).cumsum() / 50
+    a = compute_metrics(result(t, s))
+    for offset in (1, 3, 7):
+        moved = {}
+        for k, v in s.items():
+            buf = np.empty(v.size + offset)
+            buf[offset:] = v
+            moved[k] = buf[offset:]
+        assert compute_metrics(result(t, moved)) == a, offset

@@ -12,7 +12,6 @@ from typing import ClassVar
 
 import numpy as np
 
-from ._compile import kernel
 from .errors import ParameterError
 from .params import _q, _Section
 from .result import Result
@@ -60,31 +59,24 @@ def static_phases(result: Result) -> list[tuple[int, int]]:
     return phases
 
 
-@kernel
 def _bursts(v, i0, i1, speed, still_samples, window):
     """Indices (from i0) of the samples of v[i0:i1] where |v|, averaged over ``window``
     samples (trailing; partial means at the start), rises above ``speed`` after at least
-    ``still_samples`` samples below it."""
-    n = i1 - i0
-    out = np.empty(n, dtype=np.int64)
-    found = 0
-    csum = np.zeros(n + 1)
-    for k in range(n):
-        csum[k + 1] = csum[k] + v[i0 + k]
-    last = -1
-    for k in range(n):
-        if window <= 1:
-            level = abs(v[i0 + k])
-        elif k >= window - 1:
-            level = abs((csum[k + 1] - csum[k + 1 - window]) / window)
-        else:
-            level = abs(csum[k + 1] / (k + 1))
-        if level > speed:
-            if k - last - 1 >= still_samples:
-                out[found] = k
-                found += 1
-            last = k
-    return out[:found]
+    ``still_samples`` samples below it. The running sums are sequential (a cumulative
+    sum), so the means have the same bits in every process."""
+    seg = v[i0:i1]
+    if window > 1:
+        c = np.cumsum(np.concatenate([[0.0], seg]))
+        level = np.empty(seg.size)
+        level[window - 1:] = (c[window:] - c[:-window]) / window
+        head = min(window - 1, seg.size)  # a phase shorter than the window: partial means
+        level[:head] = c[1:head + 1] / np.arange(1, head + 1)
+    else:
+        level = seg
+    fast = np.flatnonzero(np.abs(level) > speed)
+    # the samples below the speed just before each fast one
+    still = np.diff(fast, prepend=-1) - 1
+    return fast[still >= still_samples]
 
 
 def detect_slips(t: np.ndarray, v: np.ndarray, i0: int, i1: int, speed: float,
@@ -160,53 +152,40 @@ def _runaways(result: Result, phases: list[tuple[int, int]], held: np.ndarray,
     return out
 
 
-@kernel
 def _statistics(t, y, y_m, y_d, v_d, p_p, p_n, f_a, phases, settle, m, lo, hi):
-    """One compiled pass over the signals: the max |y - y_d| and |y_m - y_d| while
-    v_d != 0 (0 if it never is) and, per static phase [i0, i1) (statistics from j0 = i0 + settle):
-    samples, sum |y - y_d|, sum |y_m - y_d|, the total variation per second of p_P and
-    p_N averaged over m samples (its steps are (p[j+m] - p[j]) / m), their least-squares
-    slopes, and the least distance of F_a to the band [lo, hi] (over the whole phase).
-    Sequential sums: the same bits in every process."""
-    dyn, dyn_m = 0.0, 0.0
-    for k in range(t.size):
-        if v_d[k] != 0.0:
-            dyn = max(dyn, abs(y[k] - y_d[k]))
-            dyn_m = max(dyn_m, abs(y_m[k] - y_d[k]))
-    stats = np.zeros((phases.shape[0], 8))
-    for q in range(phases.shape[0]):
-        i0, i1 = phases[q, 0], phases[q, 1]
-        margin = np.inf
-        for k in range(i0, i1):
-            margin = min(margin, hi - f_a[k], f_a[k] - lo)
-        stats[q, 7] = margin
+    """The max |y - y_d| and |y_m - y_d| while v_d != 0 (0 if it never is) and, per static
+    phase [i0, i1) (statistics from j0 = i0 + settle): samples, sum |y - y_d|, sum
+    |y_m - y_d|, the total variation per second of p_P and p_N averaged over m samples
+    (its steps are (p[j+m] - p[j]) / m), their least-squares slopes, and the least
+    distance of F_a to the band [lo, hi] (over the whole phase).
+
+    NumPy passes over each phase's own samples: about 0.5 ms more a run than the compiled
+    pass they replaced, which cost a first run 1.3 s to compile. The sums are NumPy's
+    pairwise ones, whose grouping follows only the length: the same bits wherever the
+    signals lie (a test), not the sequential ones' (round-off of 1e-13 relative)."""
+    moving = v_d != 0.0
+    dyn = float(np.max(np.abs(y[moving] - y_d[moving]), initial=0.0))
+    dyn_m = float(np.max(np.abs(y_m[moving] - y_d[moving]), initial=0.0))
+    stats = np.zeros((len(phases), 8))
+    for q, (i0, i1) in enumerate(phases):
+        f = f_a[i0:i1]
+        stats[q, 7] = min(np.min(hi - f, initial=np.inf), np.min(f - lo, initial=np.inf))
         j0 = min(i0 + settle, i1)
         n = i1 - j0
         if n < 2:
             continue
         stats[q, 0] = n
-        t_mean = 0.0
-        for k in range(j0, i1):
-            stats[q, 1] += abs(y[k] - y_d[k])
-            stats[q, 2] += abs(y_m[k] - y_d[k])
-            t_mean += t[k]
-        t_mean /= n
+        yd = y_d[j0:i1]
+        stats[q, 1] = np.sum(np.abs(y[j0:i1] - yd))
+        stats[q, 2] = np.sum(np.abs(y_m[j0:i1] - yd))
+        tc = t[j0:i1] - np.sum(t[j0:i1]) / n
+        den = np.sum(tc * tc)
         duration = t[i1 - 1] - t[j0]
         w = m if n >= m else 1
         for c, p in ((0, p_p), (1, p_n)):
-            tv = 0.0
-            for k in range(j0, i1 - w):
-                tv += abs(p[k + w] - p[k])
-            stats[q, 3 + c] = tv / w / duration
-            p_mean = 0.0
-            for k in range(j0, i1):
-                p_mean += p[k]
-            p_mean /= n
-            num, den = 0.0, 0.0
-            for k in range(j0, i1):
-                num += (t[k] - t_mean) * (p[k] - p_mean)
-                den += (t[k] - t_mean) ** 2
-            stats[q, 5 + c] = num / den
+            stats[q, 3 + c] = np.sum(np.abs(p[j0 + w:i1] - p[j0:i1 - w])) / w / duration
+            ph = p[j0:i1]
+            stats[q, 5 + c] = np.sum(tc * (ph - np.sum(ph) / n)) / den
     return dyn, dyn_m, stats
 
 
@@ -249,10 +228,9 @@ def compute_metrics(result: Result, options: MetricOptions | None = None) -> dic
     held = mode == 1
     slips, micro, settling, corrections = _slips(result, phases, held, mode == 2, opt)
     smooth_n = max(1, int(round(opt.smoothing / ts)))
-    table = np.array(phases, dtype=np.int64).reshape(-1, 2)
     dyn, dyn_m, stats = _statistics(
         t, result["y"], y_m, y_d, result["v_d"], result["p_P"], result["p_N"],
-        result["F_a"], table, settle, smooth_n, float(lo), float(hi))
+        result["F_a"], phases, settle, smooth_n, float(lo), float(hi))
     detected, per_phase = [], []
     for (i0, i1), row in zip(phases, stats):
         t0, t1 = float(t[i0]), float(t[i1 - 1])
