@@ -36,6 +36,10 @@ from pneumadrive.faults.kernels import (T_LOAD, T_SUPPLY, T_VALVE_N, T_VALVE_P, 
                                         supply_pressure)
 from pneumadrive.sensing.sensors import measure, velocity_stage
 
+# event 0 (below, the first event function) as an int64, not a literal: numba compiles a
+# kernel again for each literal argument it is passed (mech_event for 0 and for 1 besides
+# int64, mech_transition for -1: 0.36 s of a first run)
+_FIRST = np.int64(0)
 
 @kernel
 def rates(x, mode, u_p, u_n, P, T):
@@ -109,8 +113,8 @@ def advance(x, D, t, h, u_p, u_n, P, T, ev_t, ev_kind, ev_count):
     mode = D.mode
     stop = D.stop
     x_end = rk4_step(x, mode, h, u_p, u_n, P, T)
-    if (mech_event(0, x_end, mode, stop, P) >= 0.0
-            and mech_event(1, x_end, mode, stop, P) >= 0.0):
+    if (mech_event(_FIRST, x_end, mode, stop, P) >= 0.0
+            and mech_event(_FIRST + 1, x_end, mode, stop, P) >= 0.0):
         return OK, x_end
     return _advance_with_events(x, D, t, h, u_p, u_n, P, T, ev_t, ev_kind, ev_count)
 
@@ -124,7 +128,7 @@ def _advance_with_events(x, D, t, h, u_p, u_n, P, T, ev_t, ev_kind, ev_count):
         mode = D.mode
         stop = D.stop
         x_end = rk4_step(x, mode, remaining, u_p, u_n, P, T)
-        first = -1
+        first = _FIRST - 1  # none yet (int64, see _FIRST)
         frac = 2.0
         x_best = x_end
         for which in range(2):
