@@ -88,6 +88,33 @@ def test_a_compile_waits_once_for_the_kernels_another_process_compiles():
     assert calls == [0] and len(leaf.callee.overloads) == 2
 
 
+def test_python_calls_from_two_threads_both_wait_before_either_compiles():
+    """A kernel called from Python, awaited: the first thread waits, and the second,
+    calling it meanwhile, waits with it instead of compiling it (the CSV writer's two
+    threads on a first run); nothing compiled before the wait ended, once."""
+    import threading
+    import time
+
+    leaf = _uncached(lambda a: a * 3.0)
+    leaf.py_func.__name__ = "threaded_leaf"
+    seen = []
+
+    def wait():
+        time.sleep(0.3)  # the other process, compiling
+        seen.append(len(leaf.overloads))
+
+    await_compiled(__name__, ("threaded_leaf",), wait)
+    results = []
+    threads = [threading.Thread(target=lambda: results.append(leaf(2.0))) for _ in range(2)]
+    for t in threads:
+        t.start()
+        time.sleep(0.05)
+    for t in threads:
+        t.join()
+    assert results == [6.0, 6.0]
+    assert seen == [0] and len(leaf.overloads) == 1
+
+
 def test_the_integrator_compiled_ahead_is_what_the_closed_loop_loads(tmp_path):
     """compile_plant_ahead types the integrator's kernels as run_closed_loop calls them:
     a process compiling the closed loop afterwards loads them from the cache (a hit for

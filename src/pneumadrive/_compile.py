@@ -11,6 +11,7 @@ versions left unused for 30 days are removed.
 """
 
 import os
+import threading
 import types
 import warnings
 from pathlib import Path
@@ -93,14 +94,19 @@ if not os.environ.get("NUMBA_CACHE_DIR"):
     _prune(numba.config.CACHE_DIR)
 
 
-#: (module, kernel) -> what to call before this process compiles that kernel's twin
+#: (module, kernel) -> what to call before this process compiles that kernel (its twin,
+#: or its Python-facing version)
 _AWAITED: dict = {}
+# held while a wait runs: a thread that compiles an awaited kernel at the same time as the
+# one waiting (the CSV writer's two threads) waits with it instead of compiling it too
+_AWAIT_LOCK = threading.Lock()
 
 
 def await_compiled(module: str, names, wait) -> None:
-    """Before this process compiles the twin of any of the kernels ``names`` of
-    ``module``, call ``wait()``, once: another process is compiling them into the disk
-    cache, and waiting for it costs less than compiling them again."""
+    """Before this process compiles any of the kernels ``names`` of ``module`` (called
+    from Python or from another kernel), call ``wait()``, once: another process is
+    compiling them into the disk cache, and waiting for it costs less than compiling
+    them again."""
     for name in names:
         _AWAITED[(module, name)] = wait
 
@@ -111,11 +117,12 @@ def awaiting() -> bool:
 
 
 def _await(key) -> None:
-    wait = _AWAITED.pop(key, None)
-    if wait is not None:
-        for other in [k for k, w in _AWAITED.items() if w is wait]:
-            del _AWAITED[other]
-        wait()
+    with _AWAIT_LOCK:
+        wait = _AWAITED.get(key)
+        if wait is not None:
+            wait()  # the keys stay while it runs: another thread's compile waits here too
+            for other in [k for k, w in _AWAITED.items() if w is wait]:
+                del _AWAITED[other]
 
 
 class Kernel(CPUDispatcher):
@@ -160,6 +167,11 @@ class Kernel(CPUDispatcher):
         if _AWAITED:
             _await((self.py_func.__module__, self.py_func.__name__))
         return self.callee.get_call_template(args, kws)
+
+    def compile(self, sig):
+        if _AWAITED:  # a Python call's compile: the cache may hold it once the wait is over
+            _await((self.py_func.__module__, self.py_func.__name__))
+        return super().compile(sig)
 
     def get_overload(self, sig):
         return self.callee.get_overload(sig)
