@@ -202,21 +202,22 @@ def _fault_text(m: dict) -> str:
 
 
 def _cmd_run(args) -> int:
+    from ._ahead import Ahead
     from ._figures import Figures
 
-    # its process imports matplotlib while this one simulates; on a first run it also
-    # compiles the integrator while this one compiles the rest (Figures.compile_ahead)
-    with Figures(ahead=True) as figures:
-        return _run(args, figures)
+    # its process imports matplotlib while this one simulates; on a first run a forked
+    # copy of this one compiles the integrator while this one compiles the rest (Ahead)
+    with Figures() as figures, Ahead() as ahead:
+        return _run(args, figures, ahead)
 
 
-def _run(args, figures) -> int:
+def _run(args, figures, ahead) -> int:
     from ._outfolder import OutputFolder
     from .scenario import run_scenario
 
     scn = _with_sensors(_load(args.scenario, _settings(args.set), args.allow_poor_fit),
                         args.sensors)
-    figures.compile_ahead(scn.bench)
+    ahead.start(scn.bench)
     if args.seeds < 1:
         raise ParameterError(f"--seeds = {args.seeds}: must be >= 1")
     if args.seeds > 1 and scn.sensors.ideal:
@@ -427,9 +428,9 @@ def _cmd_warmup(args) -> int:
                 run_scenario(short.with_sensors(chain).replace(**{"guard.enabled": "true"}))
         print(f"ready: {name}", file=sys.stderr)
     simulate(load_scenario(names[0]).bench, np.zeros((10, 2)))
-    from ._figures import _compile_small_kernels
+    from ._ahead import compile_small_kernels
 
-    _compile_small_kernels()  # the CSV writer's (a run writes one) and the metrics'
+    compile_small_kernels()  # the CSV writer's (a run writes one)
     print(f"warm: {len(seen)} combinations of plug-ins and the open loop, "
           f"{time.perf_counter() - t0:.1f} s")
     return 0
