@@ -102,8 +102,8 @@ def compile_plant_ahead(bench) -> str:
     table, the event buffer. A record's type depends on the plug-ins' layouts, not on the
     values, so a default state gives it. Another process compiling the closed loop for
     this bench then loads these kernels from the cache instead of compiling them
-    (tests/test_kernels.py checks that it does, which checks the types); the command
-    line's drawing process runs this on a first run (:mod:`pneumadrive._figures`).
+    (tests/test_kernels.py checks that it does, which checks the types); on a first run
+    the command line's forked copy runs this (:mod:`pneumadrive._ahead`).
     """
     import numba
     import numpy as np
