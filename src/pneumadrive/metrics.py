@@ -163,29 +163,29 @@ def _statistics(t, y, y_m, y_d, v_d, p_p, p_n, f_a, phases, settle, m, lo, hi):
     pass they replaced, which cost a first run 1.3 s to compile. The sums are NumPy's
     pairwise ones, whose grouping follows only the length: the same bits wherever the
     signals lie (a test), not the sequential ones' (round-off of 1e-13 relative)."""
+    err, err_m = np.abs(y - y_d), np.abs(y_m - y_d)
     moving = v_d != 0.0
-    dyn = float(np.max(np.abs(y[moving] - y_d[moving]), initial=0.0))
-    dyn_m = float(np.max(np.abs(y_m[moving] - y_d[moving]), initial=0.0))
+    dyn = float(np.max(err, where=moving, initial=0.0))
+    dyn_m = float(np.max(err_m, where=moving, initial=0.0))
     stats = np.zeros((len(phases), 8))
     for q, (i0, i1) in enumerate(phases):
-        f = f_a[i0:i1]
-        stats[q, 7] = min(np.min(hi - f, initial=np.inf), np.min(f - lo, initial=np.inf))
+        f = f_a[i0:i1]  # min(hi - f) is hi - max(f) exactly: rounding is monotonic
+        stats[q, 7] = min(hi - f.max(), f.min() - lo)
         j0 = min(i0 + settle, i1)
         n = i1 - j0
         if n < 2:
             continue
         stats[q, 0] = n
-        yd = y_d[j0:i1]
-        stats[q, 1] = np.sum(np.abs(y[j0:i1] - yd))
-        stats[q, 2] = np.sum(np.abs(y_m[j0:i1] - yd))
-        tc = t[j0:i1] - np.sum(t[j0:i1]) / n
-        den = np.sum(tc * tc)
+        stats[q, 1] = err[j0:i1].sum()
+        stats[q, 2] = err_m[j0:i1].sum()
+        tc = t[j0:i1] - t[j0:i1].sum() / n
+        den = (tc * tc).sum()
         duration = t[i1 - 1] - t[j0]
         w = m if n >= m else 1
         for c, p in ((0, p_p), (1, p_n)):
-            stats[q, 3 + c] = np.sum(np.abs(p[j0 + w:i1] - p[j0:i1 - w])) / w / duration
+            stats[q, 3 + c] = np.abs(p[j0 + w:i1] - p[j0:i1 - w]).sum() / w / duration
             ph = p[j0:i1]
-            stats[q, 5 + c] = np.sum(tc * (ph - np.sum(ph) / n)) / den
+            stats[q, 5 + c] = (tc * (ph - ph.sum() / n)).sum() / den
     return dyn, dyn_m, stats
 
 
