@@ -67,6 +67,70 @@ def test_a_twin_cached_on_disk_is_never_what_a_python_call_loads(tmp_path):
     assert python(code).split() == ["7.0", "6.0", "0", "1"]  # compiled; loaded from disk
 
 
+RAISING = """
+import numpy as np
+from pneumadrive._compile import kernel
+
+
+@kernel
+def checked(x):
+    if x > 1.0:
+        raise ValueError("too large:", x)  # a dynamic exception: it needs its environment
+    a = np.empty(int(x * 3) + 1)
+    a[:] = x
+    return a.sum()
+
+
+@kernel
+def twice(x):
+    return checked(x) * 2.0
+
+
+@kernel
+def thrice(x):
+    return checked(x) * 3.0
+"""
+
+
+def test_a_twin_has_no_machine_code_and_its_callers_still_raise_its_errors(tmp_path):
+    """A twin is linked into its callers as IR and never put into the JIT engine: no
+    machine code of its own. A caller compiled with it, in this process or against the
+    twin loaded from the cache in the next, computes what it should and raises the
+    twin's dynamic exception (which needs the environment its caller's link sets)."""
+    (tmp_path / "raising.py").write_text(RAISING)
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"),
+               PYTHONPATH=os.pathsep.join([str(tmp_path), *sys.path]))
+
+    def python(code: str) -> list[str]:
+        done = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], env=env,
+                              capture_output=True, text=True, timeout=120)
+        assert done.returncode == 0, done.stderr
+        return done.stdout.split("\n")[:-1]
+
+    first = python("""
+        import numba, raising as m
+        m.checked.callee.compile((numba.float64,))
+        (cres,) = m.checked.callee.overloads.values()
+        engine = cres.library.codegen._engine
+        print(engine.is_symbol_defined(cres.fndesc.mangled_name))
+        print(m.twice(0.5))
+        try:
+            m.twice(2.5)
+        except ValueError as e:
+            print(e.args)
+    """)
+    assert first == ["False", "2.0", "('too large:', 2.5)"]
+    again = python("""
+        import raising as m
+        print(m.thrice(0.5), sum(m.checked.callee.stats.cache_hits.values()))
+        try:
+            m.thrice(2.5)
+        except ValueError as e:
+            print(e.args)
+    """)
+    assert again == ["3.0 1", "('too large:', 2.5)"]
+
+
 def _uncached(fn) -> Kernel:
     """A Kernel with no disk cache, so that every process (and test run) compiles it."""
     return Kernel(py_func=fn, locals={}, targetoptions={"nopython": True})

@@ -89,6 +89,81 @@ def _blas_check_without_scipy_linalg() -> None:
 
 _blas_check_without_scipy_linalg()
 
+#: the suffix of a twin's name (Kernel.callee): numba names its code library after it
+_TWIN = "__callee"
+
+
+def _twins_without_machine_code() -> None:
+    """Give the twins (:class:`Kernel`, ``callee``) no machine code of their own.
+
+    A twin is only ever linked into its callers, as LLVM IR (``_get_module_for_linking``)
+    that the caller optimises and compiles with its own code; no caller calls the twin's
+    machine code, and nothing else can (it has no entry point for Python). Yet numba
+    finalises every library into its JIT engine, which emits machine code for it, and
+    caches it as that object code: for the closed loop's ~50 twins, 0.8 s of a first
+    run's compile (6.7 -> 5.9 s in one process). Here a twin's library is finalised
+    without being added to the engine and cached as its IR (numba's "bitcode" form,
+    loaded the same way). Two things the engine did for a twin are done for its callers
+    instead: a twin's environment (what its dynamic exceptions need) is set where the
+    caller links it, as numba does for a caller loaded from the cache; and setting it in
+    the engine is skipped for a twin, which is not there. The code run is the same, and
+    the runs are the same to the bit (tests/test_kernels.py, tests/test_pinned.py).
+    Skipped where numba's internals are not the ones this relies on (numba 0.68).
+    """
+    try:
+        from numba.core import codegen, cpu
+        from numba.core.environment import lookup_environment
+
+        library = codegen.CPUCodeLibrary
+        finalize = library._finalize_final_module
+        serialize = library.serialize_using_object_code
+        set_env = codegen.JITCPUCodegen.set_env
+        executable = cpu.CPUContext.get_executable
+        needed = (library._finalize_dynamic_globals, library._verify_declare_only_symbols,
+                  library._get_module_for_linking)
+    except (ImportError, AttributeError):
+        return
+    del needed
+
+    def is_twin(lib) -> bool:
+        return lib.name.endswith(_TWIN)
+
+    def finalize_final_module(self):
+        if not is_twin(self):
+            return finalize(self)
+        self._finalize_dynamic_globals()
+        self._verify_declare_only_symbols()
+        self._finalized = True   # and not in the engine: no machine code
+
+    def serialize_using_object_code(self):
+        if not is_twin(self):
+            return serialize(self)
+        self._ensure_finalized()
+        return (self.name, "bitcode", self._final_module.as_bitcode())
+
+    def set_env_if_there(self, env_name, env):
+        if self._engine.is_symbol_defined(env_name):
+            set_env(self, env_name, env)
+
+    def get_executable(self, lib, fndesc, env):
+        cfunc = executable(self, lib, fndesc, env)
+        if not is_twin(lib):  # the environments of the twins linked in (numba's _rebuild)
+            own = self.get_env_name(fndesc)
+            for gv in lib._final_module.global_variables:
+                if gv.name.startswith("_ZN08NumbaEnv") and gv.name != own:
+                    linked = lookup_environment(gv.name)
+                    if linked is not None:
+                        lib.codegen.set_env(gv.name, linked)
+        return cfunc
+
+    library._finalize_final_module = finalize_final_module
+    library.serialize_using_object_code = serialize_using_object_code
+    codegen.JITCPUCodegen.set_env = set_env_if_there
+    cpu.CPUContext.get_executable = get_executable
+
+
+_twins_without_machine_code()
+
 if not os.environ.get("NUMBA_CACHE_DIR"):
     numba.config.CACHE_DIR = _cache_dir()
     _prune(numba.config.CACHE_DIR)
@@ -153,7 +228,7 @@ class Kernel(CPUDispatcher):
             fn = self.py_func
             copy = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__,
                                       fn.__defaults__, fn.__closure__)
-            copy.__qualname__ = fn.__qualname__ + "__callee"
+            copy.__qualname__ = fn.__qualname__ + _TWIN
             copy.__module__, copy.__doc__ = fn.__module__, fn.__doc__
             options = dict(self.targetoptions)
             options.update(self._CALLEE)
