@@ -68,15 +68,18 @@ class Ahead:
         if not integrator and not small:
             return False  # the usual case: a warm cache
         self._folder = tempfile.TemporaryDirectory(prefix="pneumadrive-ahead-")
+        rest_done = Path(self._folder.name) / "rest"
         done = Path(self._folder.name) / "integrator"
         small_done = Path(self._folder.name) / "small"
         for stream in (sys.stdout, sys.stderr):  # not written twice by the copy
             stream.flush()
         pid = os.fork()
         if pid == 0:  # the copy: compile, say so, end without running this one's exit
-            _compile_in_copy(bench if integrator else None, done, small_done)
+            _compile_in_copy(bench if integrator else None, rest_done, done, small_done)
         self._pid = pid
         if integrator:
+            await_compiled(plant.__name__, ("start_mode",),
+                           lambda: self._wait_for(rest_done))
             await_compiled(plant.__name__, AHEAD, lambda: self._wait_for(done))
         for name in small:
             module, _, kernel = name.rpartition(".")
@@ -145,7 +148,7 @@ def compile_small_kernels(names=_SMALL) -> None:
         _format_rows(np.zeros((2, 3)), np.empty(128, np.uint8))
 
 
-def _compile_in_copy(bench, done: Path, small_done: Path) -> None:
+def _compile_in_copy(bench, rest_done: Path, done: Path, small_done: Path) -> None:
     """The forked copy's whole life: never returns."""
     status = 1
     try:
@@ -167,8 +170,13 @@ def _compile_in_copy(bench, done: Path, small_done: Path) -> None:
                     os.close(fd)
                 except OSError:
                     pass
-        from .loop.build import compile_plant_ahead
+        from .loop.build import compile_plant_ahead, compile_rest_mode_ahead
 
+        try:  # first what this process calls first: the rest state's friction mode
+            if bench is not None:
+                compile_rest_mode_ahead(bench)
+        finally:
+            rest_done.touch()
         try:
             if bench is not None:
                 compile_plant_ahead(bench)

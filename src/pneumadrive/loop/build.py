@@ -92,6 +92,24 @@ def loop_module(friction: PlugIn, flow: PlugIn, chamber: PlugIn, law: PlugIn,
 AHEAD = ("rk4_step", "_advance_with_events")
 
 
+def compile_rest_mode_ahead(bench) -> None:
+    """Compile the plant's ``start_mode`` for ``bench`` into the disk cache, typed as
+    :func:`pneumadrive.simulate.initial_vector` calls it from Python (the plant's record,
+    the state as a float array, the end stop as an int): a run's first kernel after the
+    identification, which the command line's forked copy compiles first on a first run."""
+    import numpy as np
+
+    from ..plant.drive import pack, plant_plugins
+    from ..plant.state import NX
+
+    plant = plant_module(*plant_plugins(bench))
+    t_s = bench.supply.supply_temperature
+    P, _ = pack(bench, t_s, t_s)
+    import numba
+
+    plant.start_mode.compile((numba.typeof(P), numba.typeof(np.zeros(NX)), numba.int64))
+
+
 def compile_plant_ahead(bench) -> str:
     """Compile the integrator's kernels (:data:`AHEAD`, with their callees) for
     ``bench`` into the disk cache, typed as the closed loop calls them; returns the plant
