@@ -93,21 +93,26 @@ _blas_check_without_scipy_linalg()
 _TWIN = "__callee"
 
 
-def _twins_without_machine_code() -> None:
-    """Give the twins (:class:`Kernel`, ``callee``) no machine code of their own.
+def _twins_as_ir() -> None:
+    """Compile a twin (:class:`Kernel`, ``callee``) only as far as its callers use it:
+    as LLVM IR, lightly optimised, with no machine code of its own.
 
-    A twin is only ever linked into its callers, as LLVM IR (``_get_module_for_linking``)
-    that the caller optimises and compiles with its own code; no caller calls the twin's
-    machine code, and nothing else can (it has no entry point for Python). Yet numba
-    finalises every library into its JIT engine, which emits machine code for it, and
-    caches it as that object code: for the closed loop's ~50 twins, 0.8 s of a first
-    run's compile (6.7 -> 5.9 s in one process). Here a twin's library is finalised
-    without being added to the engine and cached as its IR (numba's "bitcode" form,
-    loaded the same way). Two things the engine did for a twin are done for its callers
-    instead: a twin's environment (what its dynamic exceptions need) is set where the
-    caller links it, as numba does for a caller loaded from the cache; and setting it in
-    the engine is skipped for a twin, which is not there. The code run is the same, and
-    the runs are the same to the bit (tests/test_kernels.py, tests/test_pinned.py).
+    A twin is only ever linked into its callers, as IR (``_get_module_for_linking``) that
+    the caller optimises and compiles with its own code; no caller calls the twin's
+    machine code, and nothing else can (it has no entry point for Python). Yet numba ran
+    LLVM's full optimisation on every twin's module, then finalised it into its JIT
+    engine, which emits machine code, and cached that object code. Here a twin gets
+    numba's cheap pass and its reference-count pruning (without them the loop ran 1.5x
+    slower), not the full pass, which runs once on the caller's module with the twin
+    linked in; and its library is finalised without entering the engine and cached as
+    its IR (numba's "bitcode" form, loaded the same way). For the closed loop's ~50
+    twins, a first run in one process went from 6.8 to 6.0 s (alternating runs).
+
+    Two things the engine did for a twin are done for its callers: a twin's environment
+    (what its dynamic exceptions need) is set where a caller links it, as numba does for
+    a caller loaded from the cache; and setting it in the engine is skipped for a twin,
+    which is not there. The runs are the same to the bit and the loop as fast
+    (tests/test_kernels.py, tests/test_pinned.py, benchmarks/bench_wall_clock.py).
     Skipped where numba's internals are not the ones this relies on (numba 0.68).
     """
     try:
@@ -115,6 +120,9 @@ def _twins_without_machine_code() -> None:
         from numba.core.environment import lookup_environment
 
         library = codegen.CPUCodeLibrary
+        optimize = library._optimize_final_module
+        prune = codegen.remove_redundant_nrt_refct
+        passes = codegen.CPUCodegen._module_pass_manager
         finalize = library._finalize_final_module
         serialize = library.serialize_using_object_code
         set_env = codegen.JITCPUCodegen.set_env
@@ -123,10 +131,22 @@ def _twins_without_machine_code() -> None:
                   library._get_module_for_linking)
     except (ImportError, AttributeError):
         return
-    del needed
+    del needed, passes
 
     def is_twin(lib) -> bool:
         return lib.name.endswith(_TWIN)
+
+    def optimize_final_module(self):
+        if not is_twin(self):
+            return optimize(self)
+        # numba's cheap pass and its reference-count pruning, as for any library; the
+        # full pass runs once, on the caller's module with the twin linked in
+        cheap, builder = self._codegen._module_pass_manager(
+            loop_vectorize=self._codegen._loopvect, slp_vectorize=False,
+            opt=self._codegen._opt_level, cost="cheap")
+        cheap.run(self._final_module, builder)
+        if not config.LLVM_REFPRUNE_PASS:
+            self._final_module = prune(self._final_module)
 
     def finalize_final_module(self):
         if not is_twin(self):
@@ -156,13 +176,14 @@ def _twins_without_machine_code() -> None:
                         lib.codegen.set_env(gv.name, linked)
         return cfunc
 
+    library._optimize_final_module = optimize_final_module
     library._finalize_final_module = finalize_final_module
     library.serialize_using_object_code = serialize_using_object_code
     codegen.JITCPUCodegen.set_env = set_env_if_there
     cpu.CPUContext.get_executable = get_executable
 
 
-_twins_without_machine_code()
+_twins_as_ir()
 
 if not os.environ.get("NUMBA_CACHE_DIR"):
     numba.config.CACHE_DIR = _cache_dir()
