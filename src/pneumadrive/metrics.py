@@ -105,12 +105,17 @@ def _slips(result: Result, phases: list[tuple[int, int]], held: np.ndarray,
     if not phases:
         return slips, micro, settling, corrections
     sticks = np.array([e.t for e in events if e.kind == "stick"])
+    # the phases are disjoint and in order: the one an event may fall in is the last
+    # that starts at or before it (a search, not a scan: linear in a long run's events)
+    starts = np.array([t[i0] for i0, _ in phases])
+    ends = np.array([t[i1 - 1] for _, i1 in phases])
     for e in events:
         if e.kind not in ("breakaway+", "breakaway-"):
             continue
-        phase = next(((i0, i1) for i0, i1 in phases if t[i0] <= e.t < t[i1 - 1]), None)
-        if phase is None:
+        q = int(np.searchsorted(starts, e.t, side="right")) - 1
+        if q < 0 or not e.t < ends[q]:
             continue
+        phase = phases[q]
         later = sticks[np.searchsorted(sticks, e.t, side="right"):]
         t_end = float(later[0]) if later.size else float(t[-1])
         i_b = min(int(e.t / ts), n - 1)
@@ -141,9 +146,11 @@ def _runaways(result: Result, phases: list[tuple[int, int]], held: np.ndarray,
         return []
     t, y = result.t, result["y"]
     edges = np.flatnonzero(np.diff(np.concatenate([[0], held.astype(np.int8), [0]])))
+    starts = np.array([i0 for i0, _ in phases], dtype=np.int64)
     out = []
     for j0, j1 in zip(edges[::2], edges[1::2]):
-        if not any(i0 <= j0 < i1 for i0, i1 in phases):
+        q = int(np.searchsorted(starts, j0, side="right")) - 1  # disjoint, in order
+        if q < 0 or not j0 < phases[q][1]:
             continue
         dist = np.abs(y[j0:min(j1 + 1, y.size)] - y[j0])
         far = np.flatnonzero(dist > opt.runaway_travel)
