@@ -89,13 +89,20 @@ def test_without_the_copy_the_command_compiles_everything_and_writes_the_same(tm
     _same_files(tmp_path / "alone", tmp_path / "again")
 
 
-@pytest.mark.skipif(not FORKS, reason="fork")
-def test_a_copy_that_ends_without_its_marker_ends_the_wait(tmp_path):
+def _with_copy(life) -> tuple[Ahead, int]:
+    """An Ahead whose copy is a forked child that runs ``life()`` and exits with what it
+    returns."""
     ahead = Ahead()
     pid = os.fork()
     if pid == 0:
-        os._exit(3)
+        os._exit(life())
     ahead._pid = pid
+    return ahead, pid
+
+
+@pytest.mark.skipif(not FORKS, reason="fork")
+def test_a_copy_that_ends_without_its_marker_ends_the_wait(tmp_path):
+    ahead, _ = _with_copy(lambda: 3)
     t0 = time.monotonic()
     ahead._wait_for(tmp_path / "never-written")
     assert time.monotonic() - t0 < 10.0  # not the 60 s limit
@@ -105,12 +112,7 @@ def test_a_copy_that_ends_without_its_marker_ends_the_wait(tmp_path):
 
 @pytest.mark.skipif(not FORKS, reason="fork")
 def test_closing_ends_a_copy_still_compiling_and_reaps_it(tmp_path):
-    ahead = Ahead()
-    pid = os.fork()
-    if pid == 0:
-        time.sleep(60)
-        os._exit(0)
-    ahead._pid = pid
+    ahead, pid = _with_copy(lambda: time.sleep(60) or 0)
     t0 = time.monotonic()
     ahead.close()
     assert time.monotonic() - t0 < 10.0

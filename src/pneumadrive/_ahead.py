@@ -4,12 +4,14 @@ On an empty cache a run compiles about 60 kernels, each of numba's Python-side w
 inference, lowering) plus LLVM's; one interpreter does that on one core. Where the system
 can fork, :class:`Ahead` forks this process once the scenario is loaded: the copy has
 every module imported already and compiles at once, with the same types this process
-would (:func:`pneumadrive.loop.build.compile_plant_ahead`), the integrator's kernels,
-then the CSV writer's, into the disk cache, and ends. Meanwhile this process identifies
-the model and compiles the controller and the sensors; where its compile reaches a
-kernel the copy is compiling, it waits for it (:func:`pneumadrive._compile.await_compiled`)
-and loads it from the cache. Nothing else is shared: the copy writes only cache entries,
-each whole (numba writes them to a temporary name and renames them), and a marker file.
+would, into the disk cache: the rest state's friction mode
+(:func:`pneumadrive.loop.build.compile_rest_mode_ahead`), the integrator's kernels
+(:func:`pneumadrive.loop.build.compile_plant_ahead`), then the CSV writer's; then it
+ends. Meanwhile this process identifies the model and compiles the sensors, the
+controller and the closed loop's body; where it reaches a kernel the copy is compiling,
+it waits for it (:func:`pneumadrive._compile.await_compiled`) and loads it from the
+cache. Nothing else is shared: the copy writes only cache entries, each whole (numba
+writes them to a temporary name and renames them), and marker files.
 
 Forked only from a process with one thread (a fork copies only the forking thread: a lock
 another thread held would stay locked in the copy), on Linux (macOS's system libraries
@@ -34,7 +36,8 @@ def _can_fork() -> bool:
 
 
 class Ahead:
-    """A forked copy compiling this bench's integrator and the CSV writer, on a first run.
+    """A forked copy compiling this bench's rest mode and integrator and the CSV writer,
+    on a first run.
 
     ``start(bench)`` forks if anything is to compile (returns whether it did); ``close()``
     ends the copy if it still runs and reaps it. Use as a context manager.
@@ -57,13 +60,13 @@ class Ahead:
     def start(self, bench) -> bool:
         if self._pid is not None or not _can_fork():
             return False
-        from ._compile import await_compiled
+        from ._compile import _TWIN, await_compiled
         from .codegen import is_cached
         from .loop.build import AHEAD, plant_module
         from .plant.drive import plant_plugins
 
         plant = plant_module(*plant_plugins(bench))
-        integrator = not all(is_cached(plant, f"{name}__callee") for name in AHEAD)
+        integrator = not all(is_cached(plant, name + _TWIN) for name in AHEAD)
         small = _uncached()
         if not integrator and not small:
             return False  # the usual case: a warm cache

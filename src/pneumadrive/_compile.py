@@ -122,16 +122,16 @@ def _twins_as_ir() -> None:
         library = codegen.CPUCodeLibrary
         optimize = library._optimize_final_module
         prune = codegen.remove_redundant_nrt_refct
-        passes = codegen.CPUCodegen._module_pass_manager
         finalize = library._finalize_final_module
         serialize = library.serialize_using_object_code
         set_env = codegen.JITCPUCodegen.set_env
         executable = cpu.CPUContext.get_executable
-        needed = (library._finalize_dynamic_globals, library._verify_declare_only_symbols,
-                  library._get_module_for_linking)
+        for name in ("_finalize_dynamic_globals", "_verify_declare_only_symbols",
+                     "_get_module_for_linking", "_ensure_finalized"):
+            getattr(library, name)  # what the replacements below call
+        getattr(codegen.CPUCodegen, "_module_pass_manager")
     except (ImportError, AttributeError):
         return
-    del needed, passes
 
     def is_twin(lib) -> bool:
         return lib.name.endswith(_TWIN)

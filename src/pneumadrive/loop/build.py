@@ -97,6 +97,7 @@ def compile_rest_mode_ahead(bench) -> None:
     :func:`pneumadrive.simulate.initial_vector` calls it from Python (the plant's record,
     the state as a float array, the end stop as an int): a run's first kernel after the
     identification, which the command line's forked copy compiles first on a first run."""
+    import numba
     import numpy as np
 
     from ..plant.drive import pack, plant_plugins
@@ -105,8 +106,6 @@ def compile_rest_mode_ahead(bench) -> None:
     plant = plant_module(*plant_plugins(bench))
     t_s = bench.supply.supply_temperature
     P, _ = pack(bench, t_s, t_s)
-    import numba
-
     plant.start_mode.compile((numba.typeof(P), numba.typeof(np.zeros(NX)), numba.int64))
 
 
