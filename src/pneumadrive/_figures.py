@@ -62,14 +62,6 @@ class Figures:
             except OSError:
                 self._proc = None
 
-    def _send(self, message: dict) -> None:
-        if self._proc is not None:
-            try:
-                self._proc.stdin.write(json.dumps(message, default=_plain) + "\n")
-                self._proc.stdin.flush()
-            except (OSError, ValueError):
-                self._stop()
-
     def __enter__(self) -> "Figures":
         return self
 
@@ -93,8 +85,14 @@ class Figures:
         result.to_npz(data)
         job = (data, path, title, metrics, dpi)
         self._queued.append(job)
-        self._send({"data": str(data), "png": str(path), "title": title, "metrics": metrics,
-                    "dpi": dpi})
+        if self._proc is not None:
+            try:
+                self._proc.stdin.write(json.dumps(
+                    {"data": str(data), "png": str(path), "title": title, "metrics": metrics,
+                     "dpi": dpi}, default=_plain) + "\n")
+                self._proc.stdin.flush()
+            except (OSError, ValueError):
+                self._stop()
         return path
 
     def finish(self) -> list[Path]:
@@ -147,26 +145,14 @@ def _plain(value):
 
 def main() -> int:
     """The drawing process: import matplotlib at once, then draw what stdin asks for."""
-    import queue
-    import threading
-
-    jobs: queue.Queue = queue.Queue()
-
-    def read() -> None:
-        try:
-            for line in sys.stdin:
-                jobs.put(json.loads(line))
-        finally:
-            jobs.put(None)
-
-    threading.Thread(target=read, name="pneumadrive-figures-stdin", daemon=True).start()
     import matplotlib  # noqa: F401
 
     matplotlib.use("agg")
     from . import plots  # matplotlib.figure: the import that takes the time
 
     canvas = plots._experiment_canvas()  # built while the first process computes
-    for job in iter(jobs.get, None):
+    for line in sys.stdin:
+        job = json.loads(line)
         try:
             _draw(Path(job["data"]), Path(job["png"]), job["title"], job["metrics"],
                   int(job["dpi"]), canvas)

@@ -100,13 +100,19 @@ def compile_rest_mode_ahead(bench) -> None:
     import numba
     import numpy as np
 
-    from ..plant.drive import pack, plant_plugins
     from ..plant.state import NX
 
-    plant = plant_module(*plant_plugins(bench))
-    t_s = bench.supply.supply_temperature
-    P, _ = pack(bench, t_s, t_s)
+    plant, P, _ = _packed(bench)
     plant.start_mode.compile((numba.typeof(P), numba.typeof(np.zeros(NX)), numba.int64))
+
+
+def _packed(bench):
+    """(the plant module, its record, its flow table) for ``bench``: what the kernels
+    compiled ahead are typed by (the values do not matter, the layouts do)."""
+    from ..plant.drive import pack, plant_plugins
+
+    t_s = bench.supply.supply_temperature
+    return (plant_module(*plant_plugins(bench)),) + tuple(pack(bench, t_s, t_s))
 
 
 def compile_plant_ahead(bench) -> str:
@@ -125,12 +131,9 @@ def compile_plant_ahead(bench) -> str:
     import numba
     import numpy as np
 
-    from ..plant.drive import pack, plant_plugins
     from ..plant.state import DISCRETE, NX
 
-    plant = plant_module(*plant_plugins(bench))
-    t_s = bench.supply.supply_temperature
-    P, T = pack(bench, t_s, t_s)
+    plant, P, T = _packed(bench)
     D = DISCRETE.pack(mode=0, stop=0, u_in_p=0.0, u_in_n=0.0)
     f8 = numba.float64
     x, p, t, d = numba.types.UniTuple(f8, NX), numba.typeof(P), numba.typeof(T), numba.typeof(D)
