@@ -12,7 +12,7 @@ import resource
 import time
 
 import pneumadrive as pn
-from pneumadrive.campaign import sweep
+from pneumadrive.experiments.campaign import sweep
 
 
 def main() -> None:
@@ -53,10 +53,10 @@ def overhead(scn, runs: int) -> None:
     import statistics
     import sys
 
-    from pneumadrive.campaign.runner import Task, run_chunk
+    from pneumadrive.experiments.campaign.runner import Task, run_chunk
 
-    simulate_module = sys.modules["pneumadrive.simulate"]
-    metrics_module = sys.modules["pneumadrive.metrics"]
+    simulate_module = sys.modules["pneumadrive.engine.simulate"]
+    metrics_module = sys.modules["pneumadrive.results.metrics"]
     timed = {"kernel": [], "noise": [], "reference": [], "metrics": []}
 
     def timer(key, fn):
@@ -80,7 +80,7 @@ def overhead(scn, runs: int) -> None:
              metrics_module.compute_metrics)
     simulate_module.loop_module = lambda *a, **k: Timed(loop_module(*a, **k))
     simulate_module.noise_table = timer("noise", simulate_module.noise_table)
-    from pneumadrive.campaign import runner
+    from pneumadrive.experiments.campaign import runner
 
     runner_metrics = timer("metrics", metrics_module.compute_metrics)
     reference = simulate_module._reference

@@ -13,24 +13,24 @@ from __future__ import annotations
 
 from _timing import median_time
 
-import pneumadrive as pd
-from pneumadrive.scenario import build_controller
+import pneumadrive as pn
+from pneumadrive.experiments.scenario import build_controller
 from pneumadrive.sensing.sensors import SensorChain
 
 
 def main() -> None:
     print(f"{'scenario':<12} {'sensors':<8} {'path':<9} {'h':>5} {'wall [ms]':>10} {'x real time':>12}")
     for name in ("paper-fig10", "paper-fig9"):
-        scn = pd.load_scenario(name)
-        model, _ = pd.identify(scn.bench)
+        scn = pn.load_scenario(name)
+        model, _ = pn.identify(scn.bench)
         ctrl = build_controller(scn, model)
-        p_p, p_n, _ = pd.rest_pressures(scn.bench)
-        initial = pd.InitialState(pressure_p=p_p, pressure_n=p_n)
+        p_p, p_n, _ = pn.rest_pressures(scn.bench)
+        initial = pn.InitialState(pressure_p=p_p, pressure_n=p_n)
         for sensors in (SensorChain(), SensorChain.ideal_sensors()):
             for substeps, compiled, runs in ((1, True, 5), (2, True, 5), (1, False, 3)):
                 def run(scn=scn, ctrl=ctrl, substeps=substeps, initial=initial,
                         sensors=sensors, compiled=compiled):
-                    return pd.simulate(scn.bench, ctrl, trajectory=scn.trajectory,
+                    return pn.simulate(scn.bench, ctrl, trajectory=scn.trajectory,
                                        substeps=substeps, initial=initial, sensors=sensors,
                                        compiled=compiled)
                 run()  # compile or load the cache
@@ -39,9 +39,9 @@ def main() -> None:
                       f"{'compiled' if compiled else 'generic':<9} {'Ts/' + str(substeps):>5} "
                       f"{1e3 * wall:>10.1f} {scn.trajectory.end / wall:>12.0f}")
     # the whole experiment as the CLI runs it: identification, rest pressures, metrics
-    scn = pd.load_scenario("paper-fig10")
-    pd.run_scenario(scn)
-    wall = median_time(lambda: pd.run_scenario(scn), 5)
+    scn = pn.load_scenario("paper-fig10")
+    pn.run_scenario(scn)
+    wall = median_time(lambda: pn.run_scenario(scn), 5)
     print(f"\nrun_scenario('paper-fig10') end to end (identify + simulate + metrics, bench "
           f"chain, h = Ts): {1e3 * wall:.0f} ms, {scn.trajectory.end / wall:.0f}x real time")
 

@@ -24,7 +24,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
-import pneumadrive as pd  # noqa: E402
+import pneumadrive as pn  # noqa: E402
 from _timing import median_time  # noqa: E402
 from reference import ReferenceDrive  # noqa: E402
 
@@ -44,9 +44,9 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="shorter SciPy baseline")
     args = ap.parse_args()
-    bench = pd.default_bench()
+    bench = pn.default_bench()
     commands, p_p, p_n = case(bench, 40.0)
-    ini = pd.InitialState(pressure_p=p_p, pressure_n=p_n)
+    ini = pn.InitialState(pressure_p=p_p, pressure_n=p_n)
     # accuracy of each step on the first 5 s, against the tight reference
     ref5, _ = ReferenceDrive(bench, p_p, p_n).run(commands[:5000], TS, rtol=1e-11)
 
@@ -55,13 +55,13 @@ def main() -> None:
           f"{'max|dy| [m]':>12} {'max|dp| [Pa]':>13}")
     rows = {}
     for n in (1, 2, 4):
-        pd.simulate(bench, commands[:10], initial=ini, substeps=n)  # compile / load cache
-        wall = median_time(lambda: pd.simulate(bench, commands, initial=ini, substeps=n), 5)
-        r = pd.simulate(bench, commands[:5000], initial=ini, substeps=n)
+        pn.simulate(bench, commands[:10], initial=ini, substeps=n)  # compile / load cache
+        wall = median_time(lambda: pn.simulate(bench, commands, initial=ini, substeps=n), 5)
+        r = pn.simulate(bench, commands[:5000], initial=ini, substeps=n)
         ey = np.max(np.abs(r["y"] - ref5[:, 0]))
         ep = max(np.max(np.abs(r["p_P"] - ref5[:, 2])), np.max(np.abs(r["p_N"] - ref5[:, 3])))
         rows[n] = wall
-        mark = " (default)" if n == pd.simulate.__kwdefaults__["substeps"] else ""
+        mark = " (default)" if n == pn.simulate.__kwdefaults__["substeps"] else ""
         print(f"{n:>8} {1e3 * TS / n:>7.3f} {1e3 * wall:>10.1f} {40.0 / wall:>12.0f} "
               f"{ey:>12.2e} {ep:>13.2e}{mark}")
 
@@ -77,10 +77,10 @@ def main() -> None:
         rate = seconds / wall
         print(f"{rtol:>8.0e} {wall:>9.2f} {rate:>12.2f} {default_rate / rate:>33.0f}x")
 
-    code = ("import numpy as np, pneumadrive as pd; b = pd.default_bench(); "
+    code = ("import numpy as np, pneumadrive as pn; b = pn.default_bench(); "
             "t = np.arange(40000) * 1e-3; u = np.sin(np.pi * t); "
-            "pd.simulate(b, np.column_stack([u, -u]), "
-            "initial=pd.InitialState(pressure_p=4.5e5, pressure_n=4.8e5))")
+            "pn.simulate(b, np.column_stack([u, -u]), "
+            "initial=pn.InitialState(pressure_p=4.5e5, pressure_n=4.8e5))")
     subprocess.run([sys.executable, "-c", code], check=True)  # make sure the cache is warm
     walls = []
     for _ in range(3):

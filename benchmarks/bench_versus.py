@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 CHILD = r"""
 import statistics, time
 import pneumadrive as pn
-from pneumadrive.scenario import build_controller
+from pneumadrive.experiments.scenario import build_controller
 scn = pn.load_scenario("paper-fig10")
 model, _ = pn.identify(scn.bench)
 ctrl = build_controller(scn, model)

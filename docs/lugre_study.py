@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 import pneumadrive as pn
-from pneumadrive.metrics import static_phases
+from pneumadrive.results.metrics import static_phases
 from pneumadrive.sensing.sensors import SensorChain
 
 KEYS = (("max_dynamic_error_m", 1e3, "max dyn. error [mm]"),

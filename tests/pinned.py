@@ -93,7 +93,7 @@ def digest(result) -> str:
 def main() -> None:
     import sys
 
-    from pneumadrive.scenario import builtin_scenarios
+    from pneumadrive.experiments.scenario import builtin_scenarios
 
     pins = json.loads(PINNED.read_text(encoding="utf-8")) if PINNED.exists() else {}
     runs = {f"{name}/{sensors}": current_metrics(name, sensors)

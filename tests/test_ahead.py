@@ -1,4 +1,4 @@
-"""A first run's compile shared with a forked copy (pneumadrive._ahead): the copy compiles
+"""A first run's compile shared with a forked copy (pneumadrive.engine.ahead): the copy compiles
 the integrator and the CSV writer, the command compiles the rest and loads those, the
 files are those of a warm run; a copy that fails or is not needed costs no wait."""
 
@@ -11,8 +11,10 @@ import time
 
 import pytest
 
-from pneumadrive import _ahead
-from pneumadrive._ahead import Ahead
+from pneumadrive.engine import ahead as _ahead
+from pneumadrive.engine.ahead import Ahead
+
+pytestmark = pytest.mark.subprocess
 
 FORKS = hasattr(os, "fork") and sys.platform.startswith("linux")
 
@@ -29,7 +31,7 @@ class Seen(event.Listener):
     def on_end(self, e):
         pass
 event.register('numba:compile', Seen())
-from pneumadrive.cli import main
+from pneumadrive.cli.commands import main
 sys.argv = ['pneumadrive'] + sys.argv[1:]
 status = main()
 print('compiled:', *names)
@@ -65,11 +67,12 @@ def _same_files(a, b):
 
 
 @pytest.mark.skipif(not FORKS, reason="the copy is forked on Linux only")
+@pytest.mark.slow
 def test_a_first_run_leaves_the_integrator_and_the_csv_writer_to_its_copy(tmp_path):
     """On an empty cache the command compiles the closed loop but not the integrator's
     kernels nor the CSV writer (the copy did, and the command loaded them), says so, and
     writes what a warm run writes."""
-    err, compiled = _run(tmp_path, "first")
+    err, compiled = _run(tmp_path, "first", PNEUMADRIVE_AHEAD="fork")
     assert "its integrator in a second process" in err
     assert "run_closed_loop" in compiled
     for name in ("rk4_step__callee", "_advance_with_events__callee", "_format_rows"):
@@ -79,9 +82,11 @@ def test_a_first_run_leaves_the_integrator_and_the_csv_writer_to_its_copy(tmp_pa
     _same_files(tmp_path / "first", tmp_path / "again")
 
 
+@pytest.mark.slow
 def test_without_the_copy_the_command_compiles_everything_and_writes_the_same(tmp_path):
-    """PNEUMADRIVE_AHEAD=off (or no fork): one process compiles all; the same files."""
-    err, compiled = _run(tmp_path, "alone", PNEUMADRIVE_AHEAD="off")
+    """Without PNEUMADRIVE_AHEAD=fork (the default) one process compiles all; the same
+    files."""
+    err, compiled = _run(tmp_path, "alone")
     assert "second process" not in err
     assert {"rk4_step__callee", "_advance_with_events__callee", "_format_rows",
             "run_closed_loop"} <= set(compiled)
@@ -131,10 +136,11 @@ def test_no_fork_from_a_process_with_a_second_thread():
         other.join()
 
 
+@pytest.mark.slow
 def test_the_small_kernels_compile_once_into_the_cache(tmp_path):
     """With an empty cache folder, compile_small_kernels writes the CSV writer's entry;
     with it there, it does not even import numba."""
-    code = ("import sys; from pneumadrive._ahead import compile_small_kernels as c; c(); "
+    code = ("import sys; from pneumadrive.engine.ahead import compile_small_kernels as c; c(); "
             "print('numba' in sys.modules)")
 
     def python():
@@ -144,5 +150,5 @@ def test_the_small_kernels_compile_once_into_the_cache(tmp_path):
 
     first, again = python(), python()
     names = {p.name.split("-")[0] for p in (tmp_path / "cache").glob("**/*.nbi")}
-    assert "_csvformat._format_rows" in names
+    assert "csvformat._format_rows" in names
     assert first == ["True"] and again == ["False"]

@@ -1,4 +1,4 @@
-"""Campaigns (pneumadrive.campaign): specs, designs, rows equal to single runs to the
+"""Campaigns (pneumadrive.experiments.campaign): specs, designs, rows equal to single runs to the
 bit, the same table whatever runs them, failed runs recorded, nothing lost on SIGINT."""
 
 import json
@@ -14,11 +14,13 @@ import pandas as pd
 import pytest
 
 import pneumadrive as pn
-from pneumadrive.campaign import parse_spec, sweep
-from pneumadrive.campaign.design import Distribution, Values, design_points
-from pneumadrive.campaign.runner import flat_metrics
-from pneumadrive.campaign.store import Store, read_runs
-from pneumadrive.cli import main
+from pneumadrive.experiments.campaign import parse_spec, sweep
+from pneumadrive.experiments.campaign.design import Distribution, Values, design_points
+from pneumadrive.experiments.campaign.runner import flat_metrics
+from pneumadrive.experiments.campaign.store import Store, read_runs
+from pneumadrive.cli.commands import main
+
+pytestmark = pytest.mark.extras
 
 STRIBECK = "friction.stribeck_constant"
 
@@ -64,6 +66,7 @@ def small():
     return {"params": {STRIBECK: "90,150"}, "seeds": 2}
 
 
+@pytest.mark.slow
 def test_a_row_is_the_single_run_to_the_bit(small, tmp_path):
     table = sweep("paper-fig10", small["params"], seeds=small["seeds"], workers=1,
                   out=tmp_path / "c")
@@ -89,6 +92,7 @@ def test_the_table_does_not_depend_on_who_runs_it(small):
     pd.testing.assert_frame_equal(one, two, check_exact=True)
 
 
+@pytest.mark.slow
 def test_a_dask_local_cluster_gives_the_same_table(small):
     pytest.importorskip("distributed")
     one = sweep("paper-fig10", small["params"], seeds=small["seeds"], workers=1)
@@ -116,10 +120,12 @@ def test_the_store_drops_a_line_cut_by_a_kill(tmp_path):
     assert set(read_runs(tmp_path)) == {0, 1, 2}
 
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, -signal.SIGTERM)])
+@pytest.mark.slow
 def test_interrupted_then_resumed_every_run_exactly_once(tmp_path, sig, code):
     out = tmp_path / "c"
-    args = [sys.executable, "-m", "pneumadrive.cli", "sweep", "paper-fig10",
+    args = [sys.executable, "-m", "pneumadrive", "sweep", "paper-fig10",
             "--set", f"{STRIBECK}=80:200:30", "--seeds", "2", "--workers", "1",
             "--out", str(out)]
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
@@ -144,6 +150,7 @@ def test_interrupted_then_resumed_every_run_exactly_once(tmp_path, sig, code):
     pd.testing.assert_frame_equal(table, whole, check_exact=True)
 
 
+@pytest.mark.slow
 def test_cli_set_on_run_equals_the_campaigns_row(tmp_path, capsys):
     assert main(["sweep", "paper-fig10", "--set", f"{STRIBECK}=120", "--seeds", "2",
                  "--workers", "1", "--out", str(tmp_path / "s")]) == 0
@@ -160,6 +167,7 @@ def test_cli_set_on_run_equals_the_campaigns_row(tmp_path, capsys):
                  str(tmp_path / "s")]) == 2  # a folder with another campaign is refused
 
 
+@pytest.mark.slow
 def test_kept_series_are_the_runs_results(tmp_path):
     table = sweep("paper-fig10", {STRIBECK: "120"}, seeds=2, workers=2, out=tmp_path / "k",
                   keep_series=True)

@@ -8,8 +8,8 @@ import sys
 import numpy as np
 import pytest
 
-import pneumadrive as pd
-from pneumadrive.cli import main
+import pneumadrive as pn
+from pneumadrive.cli.commands import main
 
 
 def test_simulate_writes_series_events_and_figure(tmp_path, capsys):
@@ -66,9 +66,10 @@ def test_bad_command_and_option(capsys):
         assert line.startswith("pneumadrive: error: ")
 
 
+@pytest.mark.subprocess
 def test_installed_console_script(tmp_path):
     exe = shutil.which("pneumadrive")
-    cmd = [exe] if exe else [sys.executable, "-m", "pneumadrive.cli"]
+    cmd = [exe] if exe else [sys.executable, "-m", "pneumadrive"]
     from pneumadrive import default_bench
     bad = tmp_path / "bad.toml"
     bad.write_text(default_bench().to_toml().replace("[load]\n", "[load]\nsize = 3\n"))
@@ -158,24 +159,27 @@ def test_run_over_seeds_reports_the_spread(tmp_path, capsys):
     assert "no noise to seed" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_warmup_prepares_a_scenario(capsys):
     """It compiles (or finds cached) the scenario's closed loop, and with --faults also
     the loop with the faults' and the guard's hooks, which a run with neither skips."""
     from pneumadrive import plugins
-    from pneumadrive.codegen import is_cached
-    from pneumadrive.loop.build import loop_module
+    from pneumadrive.jit.codegen import is_cached
+    from pneumadrive.engine.loop.build import loop_module
     from pneumadrive.plant.drive import plant_plugins
 
     assert main(["warmup", "paper-fig10", "--faults"]) == 0
     assert "warm: 1 combinations of plug-ins" in capsys.readouterr().out
-    scn = pd.load_scenario("paper-fig10")
-    info = pd.run_scenario(scn).result.info["plug-ins"]
+    scn = pn.load_scenario("paper-fig10")
+    info = pn.run_scenario(scn).result.info["plug-ins"]
     law, supervisor = (plugins.get(role, info[role]) for role in ("law", "supervisor"))
     for hooks in (False, True):
         loop = loop_module(*plant_plugins(scn.bench), law, supervisor, hooks=hooks)
         assert is_cached(loop, "run_closed_loop"), hooks
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_after_warmup_a_run_compiles_nothing(tmp_path):
     """On an empty cache, `warmup paper-fig10` leaves nothing for `run paper-fig10` (its
     CSV, metrics and figure) to compile: numba reports no compile in the run's process."""
@@ -183,7 +187,7 @@ def test_after_warmup_a_run_compiles_nothing(tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR",)}
     env["XDG_CACHE_HOME"] = str(tmp_path / "cache")
     env["PNEUMADRIVE_FIGURES"] = "inline"   # everything in the one process watched
-    subprocess.run([sys.executable, "-m", "pneumadrive.cli", "warmup", "paper-fig10"],
+    subprocess.run([sys.executable, "-m", "pneumadrive", "warmup", "paper-fig10"],
                    env=env, check=True, capture_output=True, timeout=600)
     code = ("import sys\n"
             "from numba.core import event\n"
@@ -192,7 +196,7 @@ def test_after_warmup_a_run_compiles_nothing(tmp_path):
             "    def on_start(self, e): names.append(e.data['dispatcher'].py_func.__name__)\n"
             "    def on_end(self, e): pass\n"
             "event.register('numba:compile', Seen())\n"
-            "from pneumadrive.cli import main\n"
+            "from pneumadrive.cli.commands import main\n"
             f"main(['run', 'paper-fig10', '--out', {str(tmp_path / 'out')!r}])\n"
             "print(names)\n")
     out = subprocess.run([sys.executable, "-c", code], env=env, check=True,
@@ -201,12 +205,13 @@ def test_after_warmup_a_run_compiles_nothing(tmp_path):
     assert (tmp_path / "out" / "timeseries.csv").exists()
 
 
+@pytest.mark.subprocess
 def test_an_unwritable_cache_folder_falls_back_with_a_warning(tmp_path):
     import os
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
     env["XDG_CACHE_HOME"] = "/proc/no-such-folder"
-    out = subprocess.run([sys.executable, "-c", "import pneumadrive._compile, numba; "
-                          "print(numba.config.CACHE_DIR)"], env=env, capture_output=True,
+    out = subprocess.run([sys.executable, "-c", "from pneumadrive.jit.cache import cache_dir; "
+                          "print(cache_dir())"], env=env, capture_output=True,
                          text=True, timeout=120)
     assert out.returncode == 0
     assert "cannot be written: the compiled kernels are cached in" in out.stderr
@@ -214,10 +219,10 @@ def test_an_unwritable_cache_folder_falls_back_with_a_warning(tmp_path):
 
 
 def test_the_cache_knows_a_compiled_loop():
-    from pneumadrive.codegen import is_cached
-    from pneumadrive.loop.build import loop_module
+    from pneumadrive.jit.codegen import is_cached
+    from pneumadrive.engine.loop.build import loop_module
     from pneumadrive.plugins import get
-    pd.run_scenario(pd.load_scenario("paper-fig10"))
+    pn.run_scenario(pn.load_scenario("paper-fig10"))
     loop = loop_module(get("friction", "stick"), get("flow", "iso6358"),
                        get("chamber", "polytropic"), get("law", "linearising"),
                        get("supervisor", "paper"))
@@ -230,7 +235,7 @@ def test_metrics_json_holds_what_runs_it_again(tmp_path):
     assert main(["run", "paper-fig10", "--set", "sensors.seed=5", "--out", str(tmp_path)]) == 0
     saved = json.loads((tmp_path / "metrics.json").read_text())
     assert saved["run"]["seed"] == 5 and saved["run"]["sample_time_s"] == 1e-3
-    again = pd.run_scenario(pd.Scenario.from_dict(saved["run"]["scenario"])).metrics
+    again = pn.run_scenario(pn.Scenario.from_dict(saved["run"]["scenario"])).metrics
     assert again["max_dynamic_error_m"] == saved["max_dynamic_error_m"]
     assert again["mean_static_error_m"] == saved["mean_static_error_m"]
 
@@ -241,8 +246,8 @@ def test_run_writes_the_time_series_in_every_format_asked_for(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == [
         "events.csv", "figure.png", "metrics.json", "timeseries.csv", "timeseries.npz",
         "timeseries.parquet"]
-    npz = pd.Result.from_npz(tmp_path / "timeseries.npz")
-    parquet = pd.Result.from_parquet(tmp_path / "timeseries.parquet")
+    npz = pn.Result.from_npz(tmp_path / "timeseries.npz")
+    parquet = pn.Result.from_parquet(tmp_path / "timeseries.parquet")
     table = np.loadtxt(tmp_path / "timeseries.csv", delimiter=",", skiprows=1)
     for i, name in enumerate(npz.names, start=1):
         assert np.array_equal(npz[name], parquet[name])

@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pneumadrive._csvformat import _format_rows, format_rows
+from pneumadrive.io.csvformat import _format_rows, format_rows
 
 
 def python_rows(rows: np.ndarray) -> bytes:

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import pneumadrive as pn
-from pneumadrive import cli
+from pneumadrive.cli import commands as cli
 
 
 @pytest.fixture(scope="module")

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-import pneumadrive as pd
+import pneumadrive as pn
 from pneumadrive.control.base import Measurement, Reference
 from pneumadrive.control.model import identify
-from pneumadrive.metrics import compute_metrics, detect_slips
-from pneumadrive.scenario import build_controller, load_scenario, run_scenario
+from pneumadrive.results.metrics import compute_metrics, detect_slips
+from pneumadrive.experiments.scenario import build_controller, load_scenario, run_scenario
 from pneumadrive.sensing.sensors import SensorChain
 
 
@@ -25,7 +25,7 @@ def fig10():
 
 
 def _last_phase(result):
-    from pneumadrive.metrics import static_phases
+    from pneumadrive.results.metrics import static_phases
     return static_phases(result)[-1]
 
 
@@ -67,6 +67,7 @@ def test_errors_within_a_factor_two_of_the_paper(fig9, fig10, name, dynamic_mm, 
     assert static_mm / 2 <= stat <= 2 * static_mm
 
 
+@pytest.mark.slow
 def test_builtin_laws_give_the_same_result_on_both_paths():
     for name in ("paper-fig9", "paper-fig10"):
         scn = load_scenario(name)
@@ -111,8 +112,8 @@ def test_a_python_controller_runs_on_the_generic_path_and_matches_the_compiled_l
     scn = load_scenario("paper-fig9")
     model, _ = identify(scn.bench)
     traj = scn.trajectory
-    ours = pd.simulate(scn.bench, PythonLinearising(scn.bench, model), trajectory=traj, duration=4.0)
-    builtin = pd.simulate(scn.bench, build_controller(scn, model), trajectory=traj, duration=4.0)
+    ours = pn.simulate(scn.bench, PythonLinearising(scn.bench, model), trajectory=traj, duration=4.0)
+    builtin = pn.simulate(scn.bench, build_controller(scn, model), trajectory=traj, duration=4.0)
     assert ours.info["path"] == "generic"
     # the same law, evaluated in a different order: equal to rounding, until stick-slip
     # amplifies the rounding; compare over the first move
@@ -159,8 +160,8 @@ def test_slip_detection_from_a_velocity_signal():
 
 
 def test_metrics_need_a_closed_loop_result(bench):
-    r = pd.simulate(bench, np.zeros((10, 2)))
-    with pytest.raises(pd.ParameterError, match="closed-loop Result"):
+    r = pn.simulate(bench, np.zeros((10, 2)))
+    with pytest.raises(pn.ParameterError, match="closed-loop Result"):
         compute_metrics(r)
 
 

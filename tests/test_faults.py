@@ -16,9 +16,9 @@ from pneumadrive.faults import (CASES, Fault, Guard, case, check_faults, pack_fa
 from pneumadrive.faults.kernels import (T_POSITION, T_PRESSURE_P, T_VELOCITY, normal_draw,
                                         sensor_reading)
 from pneumadrive.params import default_bench
-from pneumadrive.scenario import Scenario, builtin_scenarios, load_scenario, run_scenario
+from pneumadrive.experiments.scenario import Scenario, builtin_scenarios, load_scenario, run_scenario
 
-simulate = importlib.import_module("pneumadrive.simulate")
+simulate = importlib.import_module("pneumadrive.engine.simulate")
 TS = 1e-3
 
 
@@ -308,6 +308,7 @@ def test_the_rod_clamp_stops_and_holds_the_carriage(fig10):
 
 
 @pytest.mark.parametrize("name", builtin_scenarios())
+@pytest.mark.slow
 def test_the_guard_never_trips_in_a_fault_free_run(name):
     scn = load_scenario(name)
     for seed in (1, 2):
@@ -331,6 +332,7 @@ def _pairs():
 
 
 @pytest.mark.parametrize("name", _pairs())
+@pytest.mark.slow
 def test_every_fault_case_completes_bounded_and_reported(name):
     scn = short(load_scenario(name), **{"sensors.chain": "bench", "sensors.seed": 1})
     u_max = scn.bench.valve.command_limit
@@ -346,6 +348,7 @@ def test_every_fault_case_completes_bounded_and_reported(name):
             assert ("guard_trip" in m) == guard.enabled
 
 
+@pytest.mark.slow
 def test_every_fault_case_under_pressure_regulation_alone():
     """The hold supervisor (PressureRegulation: no law, both pressures regulated) under
     every case: it completes, finite and bounded; a supply loss empties both chambers."""
@@ -440,7 +443,7 @@ def test_faults_need_the_compiled_path(fig10):
 
 def _controller(scn: Scenario):
     from pneumadrive.control.model import identify
-    from pneumadrive.scenario import build_controller
+    from pneumadrive.experiments.scenario import build_controller
 
     model, _ = identify(scn.bench, u_step=scn.identification.u_step,
                         n_p=scn.identification.pressures)
@@ -514,7 +517,7 @@ def test_a_bad_fault_or_guard_change_is_a_one_line_error(changes, message):
 def test_run_with_a_fault_from_the_command_line(tmp_path, capsys):
     import json
 
-    from pneumadrive.cli import main
+    from pneumadrive.cli.commands import main
 
     out = tmp_path / "run"
     code = main(["run", "paper-fig10", "--out", str(out), "--set", "faults.case=position stuck",

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import pneumadrive as pn
-from pneumadrive._figures import Figures
+from pneumadrive.cli.figures import Figures
 
 
 @pytest.fixture(scope="module")
@@ -19,6 +19,7 @@ def _pixels(path):
     return imread(path)
 
 
+@pytest.mark.slow
 def test_second_process_and_inline_draw_the_same_figure(experiment, tmp_path):
     exp = experiment
     with Figures(parallel=True) as fig:

@@ -14,7 +14,9 @@ import numpy as np
 import pytest
 
 import pneumadrive as pn
-from pneumadrive.cli import main
+from pneumadrive.cli.commands import main
+
+pytestmark = pytest.mark.extras
 
 pytest.importorskip("pythonfmu")
 fmpy_validation = pytest.importorskip("fmpy.validation")
@@ -35,7 +37,7 @@ def _warm():
     FMU processes load them from numba's cache: numba compiling inside a pythonfmu FMU
     may crash its host's garbage collector (README, the FMU's limit)."""
     from pneumadrive.control.base import Measurement, Reference
-    from pneumadrive.scenario import build_controller
+    from pneumadrive.experiments.scenario import build_controller
 
     scn = pn.load_scenario("paper-fig10")
     drive = pn.Drive(scn.bench, substeps=scn.substeps, sensors=pn.SensorChain.ideal_sensors())
@@ -101,6 +103,8 @@ def test_fmpy_finds_no_problem_and_units_are_si(fmus):
     assert variables["u_P"].get("causality") == "input"
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_drive_and_controller_fmus_are_run_scenario(fmus, reference, tmp_path):
     out = tmp_path / "loop.npy"
     _master("loop", fmus[0], fmus[1], DURATION, out)
@@ -120,6 +124,7 @@ def test_drive_and_controller_fmus_are_run_scenario(fmus, reference, tmp_path):
     assert 0 < np.count_nonzero(rows[:, 14]) < rows.shape[0]  # the supervisor switched
 
 
+@pytest.mark.subprocess
 def test_the_controller_follows_its_own_trajectory(fmus, reference, tmp_path):
     out = tmp_path / "own.npy"
     _master("loop", fmus[0], fmus[1], 4.0, out, "--scenario-trajectory")
@@ -128,6 +133,7 @@ def test_the_controller_follows_its_own_trajectory(fmus, reference, tmp_path):
     assert np.max(np.abs(rows[:, 0] - reference["y"][:n])) <= 1e-12
 
 
+@pytest.mark.subprocess
 def test_the_drive_fmu_in_fmpys_own_master_is_simulate(fmus, tmp_path):
     """fmpy's simulate_fmu (another master: inputs from a table, its own stepping), with a
     parameter set: the open-loop simulate of the changed bench, to 1e-9 m."""
@@ -148,6 +154,7 @@ def test_the_drive_fmu_in_fmpys_own_master_is_simulate(fmus, tmp_path):
     assert np.ptp(ref["y"]) > 1e-3  # it moved
 
 
+@pytest.mark.subprocess
 def test_a_step_that_is_not_whole_samples_is_refused(fmus):
     assert _master("badstep", fmus[0]).startswith("refused")
 
@@ -166,6 +173,8 @@ def test_export_refusals_are_one_line(tmp_path, capsys):
     assert not list(tmp_path.glob(".*"))  # nothing half written beside
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_fmi3_fmus_are_valid_and_run_scenario(fmus3, reference, tmp_path):
     """FMI 3.0 (pythonfmu3): the same cores, so the same loop to the bit."""
     for path in fmus3:

@@ -16,7 +16,9 @@ from hypothesis import strategies as st
 import pneumadrive as pn
 from pneumadrive.params import Bench
 from pneumadrive.plant.drive import characteristic
-from pneumadrive.scenario import _toml
+from pneumadrive.experiments.scenario import _toml
+
+pytestmark = pytest.mark.fuzz
 
 FUZZ = settings(max_examples=80, deadline=None, derandomize=True,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])

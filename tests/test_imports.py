@@ -5,12 +5,15 @@ import subprocess
 import sys
 import textwrap
 
+import pytest
+
 
 def _python(code: str) -> str:
     return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], check=True,
                           capture_output=True, text=True).stdout.strip()
 
 
+@pytest.mark.subprocess
 def test_a_run_without_figures_imports_no_plotting_nor_optimiser():
     out = _python("""
         import sys
@@ -19,11 +22,13 @@ def test_a_run_without_figures_imports_no_plotting_nor_optimiser():
         pn.rest_pressures(scn.bench)
         pn.run_scenario(scn)
         print(sorted(m for m in ("matplotlib", "scipy.optimize", "scipy.linalg", "pandas",
-                                 "pneumadrive.campaign") if m in sys.modules))
+                                 "pneumadrive.experiments.campaign") if m in sys.modules))
     """)
     assert out == "[]"
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_numba_blas_still_works_after_the_probe():
     out = _python("""
         import numpy as np

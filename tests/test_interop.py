@@ -5,10 +5,12 @@ import pytest
 
 import pneumadrive as pn
 
+pytestmark = pytest.mark.extras
+
 
 @pytest.fixture(scope="module")
 def run():
-    from pneumadrive.scenario import build_controller
+    from pneumadrive.experiments.scenario import build_controller
     scn = pn.load_scenario("paper-fig10")
     model, _ = pn.identify(scn.bench)
     return pn.simulate(scn.bench, build_controller(scn, model), trajectory=scn.trajectory,

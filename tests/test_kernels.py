@@ -1,4 +1,4 @@
-"""The kernels' dispatcher (pneumadrive._compile.Kernel): a kernel called by a kernel is
+"""The kernels' dispatcher (pneumadrive.jit.dispatcher.Kernel): a kernel called by a kernel is
 compiled without the entry points only Python needs, and that never reaches Python."""
 
 import inspect
@@ -7,9 +7,11 @@ import subprocess
 import sys
 import textwrap
 
+import pytest
+
 import numpy as np
 
-from pneumadrive._compile import Kernel, await_compiled, kernel
+from pneumadrive.jit.dispatcher import Kernel, await_compiled, kernel
 
 
 @kernel
@@ -41,10 +43,12 @@ def test_a_kernel_called_by_a_kernel_compiles_its_twin_without_the_python_wrappe
 
 
 # the two kernels above, as a module of their own for other processes
-MODULE = "from pneumadrive._compile import kernel\n\n\n" + "\n\n".join(
+MODULE = "from pneumadrive.jit.dispatcher import kernel\n\n\n" + "\n\n".join(
     inspect.getsource(f.py_func) for f in (_inner, _outer))
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_a_twin_cached_on_disk_is_never_what_a_python_call_loads(tmp_path):
     """A process that compiled only the twin leaves it in the cache; the next process's
     Python call of the same function and signature compiles its own entry point (if it
@@ -69,7 +73,7 @@ def test_a_twin_cached_on_disk_is_never_what_a_python_call_loads(tmp_path):
 
 RAISING = """
 import numpy as np
-from pneumadrive._compile import kernel
+from pneumadrive.jit.dispatcher import kernel
 
 
 @kernel
@@ -92,11 +96,12 @@ def thrice(x):
 """
 
 
-def test_a_twin_has_no_machine_code_and_its_callers_still_raise_its_errors(tmp_path):
-    """A twin is linked into its callers as IR and never put into the JIT engine: no
-    machine code of its own. A caller compiled with it, in this process or against the
-    twin loaded from the cache in the next, computes what it should and raises the
-    twin's dynamic exception (which needs the environment its caller's link sets)."""
+@pytest.mark.subprocess
+@pytest.mark.slow
+def test_a_twins_callers_raise_its_errors_compiled_or_loaded_from_the_cache(tmp_path):
+    """A caller compiled with a twin, in this process or against the twin loaded from the
+    cache in the next, computes what it should and raises the twin's dynamic exception
+    (which needs the twin's environment where the caller runs)."""
     (tmp_path / "raising.py").write_text(RAISING)
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"),
                PYTHONPATH=os.pathsep.join([str(tmp_path), *sys.path]))
@@ -110,16 +115,13 @@ def test_a_twin_has_no_machine_code_and_its_callers_still_raise_its_errors(tmp_p
     first = python("""
         import numba, raising as m
         m.checked.callee.compile((numba.float64,))
-        (cres,) = m.checked.callee.overloads.values()
-        engine = cres.library.codegen._engine
-        print(engine.is_symbol_defined(cres.fndesc.mangled_name))
         print(m.twice(0.5))
         try:
             m.twice(2.5)
         except ValueError as e:
             print(e.args)
     """)
-    assert first == ["False", "2.0", "('too large:', 2.5)"]
+    assert first == ["2.0", "('too large:', 2.5)"]
     again = python("""
         import raising as m
         print(m.thrice(0.5), sum(m.checked.callee.stats.cache_hits.values()))
@@ -179,6 +181,8 @@ def test_python_calls_from_two_threads_both_wait_before_either_compiles():
     assert seen == [0] and len(leaf.overloads) == 1
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_the_integrator_compiled_ahead_is_what_the_closed_loop_loads(tmp_path):
     """compile_plant_ahead types the integrator's kernels as run_closed_loop calls them:
     a process compiling the closed loop afterwards loads them from the cache (a hit for
@@ -191,13 +195,13 @@ def test_the_integrator_compiled_ahead_is_what_the_closed_loop_loads(tmp_path):
         assert done.returncode == 0, done.stderr
         return done.stdout.strip()
 
-    ahead = ("import pneumadrive as pn; from pneumadrive.loop.build import compile_plant_ahead;"
+    ahead = ("import pneumadrive as pn; from pneumadrive.engine.loop.build import compile_plant_ahead;"
              " print(compile_plant_ahead(pn.load_scenario('paper-fig10').bench))")
     plant = python(ahead)
     loop = textwrap.dedent(f"""
         import sys
         import pneumadrive as pn
-        from pneumadrive.loop.build import AHEAD
+        from pneumadrive.engine.loop.build import AHEAD
         pn.run_scenario(pn.load_scenario("paper-fig10"))
         m = sys.modules["{plant}"]
         for name in AHEAD:

@@ -3,15 +3,16 @@ stick-slip without the supervisor, none with it (issue: stick-slip is not one la
 
 import pytest
 
-import pneumadrive as pd
-from pneumadrive.cli import main
-from pneumadrive.scenario import load_scenario, run_scenario
+import pneumadrive as pn
+from pneumadrive.cli.commands import main
+from pneumadrive.experiments.scenario import load_scenario, run_scenario
 
 LAWS = ("backstepping", "sliding", "supertwisting", "pid")
 
 
 @pytest.mark.parametrize("law", LAWS)
 @pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.slow
 def test_each_law_slips_alone_and_not_under_the_supervisor(law, seed):
     alone = load_scenario(law)
     held = load_scenario(f"{law}-switching")
@@ -43,13 +44,13 @@ def test_bad_law_settings_are_refused(tmp_path, extra, match):
     text = (resources.files("pneumadrive") / "data" / "scenarios" / "sliding.toml").read_text()
     path = tmp_path / "s.toml"
     path.write_text(text.replace("[controller]\n", f"[controller]\n{extra}\n"))
-    with pytest.raises(pd.ParameterError, match=match):
+    with pytest.raises(pn.ParameterError, match=match):
         load_scenario(path)
     path.write_text(text.replace('position_law = "sliding"', 'position_law = "fuzzy"'))
-    with pytest.raises(pd.ParameterError, match=r"controller.position_law = 'fuzzy': must be one of"):
+    with pytest.raises(pn.ParameterError, match=r"controller.position_law = 'fuzzy': must be one of"):
         load_scenario(path)
     path.write_text(text.replace('phi = "0.5 m/s^2"', 'phi = "-1 m/s^2"'))
-    with pytest.raises(pd.ParameterError, match=r"controller.phi = -1 m/s\^2: outside the allowed range \(0, "):
+    with pytest.raises(pn.ParameterError, match=r"controller.phi = -1 m/s\^2: outside the allowed range \(0, "):
         run_scenario(load_scenario(path))
 
 
@@ -72,6 +73,7 @@ def test_pid_slips_without_integral_action_too():
 
 
 @pytest.mark.parametrize("name", ["supertwisting-switching", "pid"])
+@pytest.mark.slow
 def test_other_laws_give_the_same_result_on_both_paths(name):
     """Laws with integrators (super-twisting's nu, PID's integral), compiled and through
     the generic path, with the bench's chain: equal to the bit."""
@@ -84,8 +86,8 @@ def test_other_laws_give_the_same_result_on_both_paths(name):
 
 
 def test_a_law_with_integrators_refuses_another_sample_time(bench):
-    model, _ = pd.identify(bench)
-    law = pd.SuperTwisting(bench, model, sample_time=1e-3)
+    model, _ = pn.identify(bench)
+    law = pn.SuperTwisting(bench, model, sample_time=1e-3)
     traj = load_scenario("supertwisting").trajectory
-    with pytest.raises(pd.ParameterError, match=r"sample_time = 0.002 s: the controller was made for 0.001 s"):
-        pd.simulate(bench, law, trajectory=traj, sample_time=2e-3)
+    with pytest.raises(pn.ParameterError, match=r"sample_time = 0.002 s: the controller was made for 0.001 s"):
+        pn.simulate(bench, law, trajectory=traj, sample_time=2e-3)

@@ -7,13 +7,13 @@ import pytest
 from numba import njit
 from numba.core.errors import TypingError
 
-import pneumadrive as pd
+import pneumadrive as pn
 from pneumadrive import plugins
 from pneumadrive.control.base import MODEL, SUPERVISOR_MEMORY, pack_model, supervisor_record
 from pneumadrive.control.laws import POSITION_LAWS
 from pneumadrive.layout import Record, Slot
-from pneumadrive.loop.build import plant_module
-from pneumadrive.loop.signals import CONTROL_SIGNALS, SIGNALS
+from pneumadrive.engine.loop.build import plant_module
+from pneumadrive.engine.loop.signals import CONTROL_SIGNALS, SIGNALS
 from pneumadrive.plant import state
 from pneumadrive.plant.drive import CORE, pack, plant_plugins
 from pneumadrive.sensing.sensors import SENSORS, SensorChain, pack_sensors
@@ -54,7 +54,7 @@ def test_the_plant_record_is_filled_slot_by_slot_from_the_bench(bench):
 
 
 def test_each_law_record_is_its_gains_dataclass(bench):
-    model, _ = pd.identify(bench)
+    model, _ = pn.identify(bench)
     for name, cls in POSITION_LAWS.items():
         gains_cls = cls.plugin.extra["gains"]
         fields = [f.name for f in dataclasses.fields(gains_cls) if "unit" in f.metadata]
@@ -88,21 +88,21 @@ def test_a_slot_of_another_structure_cannot_be_read(bench):
 
 
 def test_signals_of_a_result_are_the_declared_ones(bench):
-    traj = pd.load_scenario("paper-fig9").trajectory
-    model, _ = pd.identify(bench)
-    r = pd.simulate(bench, pd.PositionTracking(bench, model), trajectory=traj, duration=0.5)
+    traj = pn.load_scenario("paper-fig9").trajectory
+    model, _ = pn.identify(bench)
+    r = pn.simulate(bench, pn.PositionTracking(bench, model), trajectory=traj, duration=0.5)
     expected = [n for n in SIGNALS.names if n != "z"] + list(CONTROL_SIGNALS.names)
     assert r.names == expected
     assert all(r.units[n] == (SIGNALS.units | CONTROL_SIGNALS.units)[n] for n in expected)
 
 
 def test_the_simulation_error_names_the_declared_state(bench):
-    with pytest.raises(pd.SimulationError) as info:
+    with pytest.raises(pn.SimulationError) as info:
         # an absurd viscous coefficient on a tiny mass makes the explicit step blow up
         stiff = bench.replace(**{"load.mass": 1e-4, "load.viscous_friction": 1e6})
         t = np.arange(200) * 1e-3
-        pd.simulate(stiff, np.column_stack([np.sin(40 * t), -np.sin(40 * t)]) * 10,
-                    initial=pd.InitialState(velocity=0.1))
+        pn.simulate(stiff, np.column_stack([np.sin(40 * t), -np.sin(40 * t)]) * 10,
+                    initial=pn.InitialState(velocity=0.1))
     assert list(info.value.state) == list(state.STATE.names)
 
 
@@ -119,7 +119,7 @@ def test_every_registered_plugin_provides_its_roles_kernels():
             plugin = plugins.get(role, name)
             for kernel_name in names:
                 assert callable(plugin.kernel(kernel_name)), (role, name, kernel_name)
-    with pytest.raises(pd.ParameterError, match=r"friction.model = 'dahl': must be one of"):
+    with pytest.raises(pn.ParameterError, match=r"friction.model = 'dahl': must be one of"):
         plugins.get("friction", "dahl", field_name="friction.model")
 
 

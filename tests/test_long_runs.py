@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 import pneumadrive as pn
-from pneumadrive.scenario import build_controller
+from pneumadrive.experiments.scenario import build_controller
 from pneumadrive.sensing.sensors import NOISE_BLOCK, noise_table
 
-simulate_module = importlib.import_module("pneumadrive.simulate")  # the function is pn's
+simulate_module = importlib.import_module("pneumadrive.engine.simulate")  # the function is pn's
 
 
 @pytest.fixture(scope="module")
@@ -110,13 +110,15 @@ def test_keeping_every_nth_sample_is_refused_where_it_cannot_hold(fig10):
 # (getrusage's ru_maxrss would carry the forking pytest process's size over the exec)
 PEAK = """
 import sys
-from pneumadrive.cli import main
+from pneumadrive.cli.commands import main
 status = main(sys.argv[1:])
 hwm = [line for line in open("/proc/self/status") if line.startswith("VmHWM:")][0]
 print(status, hwm.split()[1])
 """
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_a_1e4_s_run_keeping_every_10th_sample_stays_under_1_gb(tmp_path):
     out = tmp_path / "long"
     done = subprocess.run([sys.executable, "-c", PEAK, "run", "paper-fig10", "--set",
@@ -134,7 +136,7 @@ def test_a_1e4_s_run_keeping_every_10th_sample_stays_under_1_gb(tmp_path):
 
 
 def test_a_1e6_s_run_keeping_every_sample_is_refused_before_allocating(tmp_path, capsys):
-    from pneumadrive.cli import main
+    from pneumadrive.cli.commands import main
 
     out = tmp_path / "huge"
     assert main(["run", "paper-fig10", "--set", "trajectory.end=1e6", "--out", str(out)]) == 2
@@ -143,6 +145,8 @@ def test_a_1e6_s_run_keeping_every_sample_is_refused_before_allocating(tmp_path,
     assert "--record-every" in err and not out.exists()
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_a_4000_s_run_at_full_rate_is_streamed_under_a_gigabyte(tmp_path):
     """4 million samples: in memory the run's table (t and 26 signal rows) alone would take
     0.86 GB (1.25 GB peak before streaming); streamed, the CSV goes to disk chunk by chunk
@@ -163,11 +167,12 @@ def test_a_4000_s_run_at_full_rate_is_streamed_under_a_gigabyte(tmp_path):
     assert (out / "figure.png").stat().st_size > 20_000
 
 
+@pytest.mark.slow
 def test_a_streamed_run_writes_the_same_files_as_one_in_memory(tmp_path, monkeypatch):
     """Cut into chunks of 6007 samples (the figure's buckets of 21 samples rounding them
     down to 6006), a streamed run's CSV, metrics, events and figure are byte for byte
     the in-memory run's."""
-    from pneumadrive.cli import main
+    from pneumadrive.cli.commands import main
 
     assert main(["run", "paper-fig10", "--out", str(tmp_path / "memory")]) == 0
     monkeypatch.setattr(simulate_module, "_CHUNK", 6_007)
@@ -180,7 +185,7 @@ def test_a_streamed_run_writes_the_same_files_as_one_in_memory(tmp_path, monkeyp
 
 
 def test_a_stream_needs_the_compiled_path(fig10):
-    from pneumadrive.stream import Stream
+    from pneumadrive.engine.stream import Stream
 
     scn, model = fig10
     with pytest.raises(pn.ParameterError, match="stream: needs a built-in controller"):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pneumadrive import MetricOptions, compute_metrics
-from pneumadrive.result import Event, Result
+from pneumadrive.results.result import Event, Result
 
 TS = 1e-3
 
@@ -146,7 +146,7 @@ def test_metrics_without_samples_are_null_with_the_reason_not_zero():
     assert m["pressure_drift_pa_per_s"] is None
     assert "shorter than metrics.settling_time = 100 s" in m["static_metrics_missing"]
     assert m["max_dynamic_error_m"] > 0  # the moves are still measured
-    from pneumadrive.scenario import build_controller
+    from pneumadrive.experiments.scenario import build_controller
 
     still = pn.Trajectory(0.0, [], end=5.0, max_speed=0.5, half_stroke=0.125)
     controller = build_controller(scn, pn.identify(scn.bench)[0])
@@ -188,7 +188,7 @@ def _sequential_statistics(t, y, y_m, y_d, v_d, p_p, p_n, f_a, phases, settle, m
 def test_the_statistics_are_the_sample_by_sample_ones(seed):
     """Random signals and phases (one shorter than the settling time, one shorter than
     the smoothing window included): the NumPy passes give what plain loops give."""
-    from pneumadrive.metrics import _statistics
+    from pneumadrive.results.metrics import _statistics
 
     rng = np.random.default_rng(seed)
     n = 3000

@@ -10,13 +10,14 @@ import time
 
 import pytest
 
-from pneumadrive.cli import main
+from pneumadrive.cli.commands import main
 
 
 def _names(folder):
     return sorted(p.name for p in folder.iterdir())
 
 
+@pytest.mark.slow
 def test_an_earlier_run_is_refused_then_replaced_whole_with_overwrite(tmp_path, capsys):
     out = tmp_path / "run"
     assert main(["run", "paper-fig10", "--seeds", "2", "--out", str(out)]) == 0
@@ -75,7 +76,7 @@ def test_seeds_with_ideal_sensors_writes_nothing(tmp_path, capsys):
 
 def _compare(out):
     env = {k: v for k, v in os.environ.items()}
-    return subprocess.Popen([sys.executable, "-c", "import sys; from pneumadrive.cli import "
+    return subprocess.Popen([sys.executable, "-c", "import sys; from pneumadrive.cli.commands import "
                              "main; sys.exit(main())", "compare", "paper-fig9", "paper-fig10",
                              "--sensors", "both", "--out", str(out)], env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
@@ -83,15 +84,20 @@ def _compare(out):
 
 @pytest.fixture(scope="module")
 def whole_compare(tmp_path_factory):
-    """A whole compare: how long it takes here (to interrupt others at fractions of it)
-    and the folder it writes."""
+    """A whole compare: how long it takes here with the kernels cached (to interrupt
+    others at fractions of it) and the folder it writes. A first compare warms the cache:
+    timed on an empty one, the interrupted runs after it would all end in time."""
+    warm = tmp_path_factory.mktemp("warm") / "warm"
+    assert _compare(warm).wait(timeout=600) == 0
     out = tmp_path_factory.mktemp("whole") / "whole"
     t0 = time.perf_counter()
     assert _compare(out).wait(timeout=300) == 0
     return time.perf_counter() - t0, out
 
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize("how", ["SIGINT", "SIGTERM", "SIGKILL"])
+@pytest.mark.slow
 def test_an_interrupted_compare_leaves_no_folder_that_looks_complete(tmp_path, how,
                                                                      whole_compare):
     """Interrupted at several times: the folder is either absent or whole (all four

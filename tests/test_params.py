@@ -4,7 +4,7 @@ import tomllib
 import numpy as np
 import pytest
 
-import pneumadrive as pd
+import pneumadrive as pn
 from pneumadrive.params import Bench
 from pneumadrive.units import parse_quantity
 
@@ -69,7 +69,7 @@ def _data(bench):
 def test_bad_values_are_refused_naming_field_value_range(bench, section, key, value, words):
     data = _data(bench)
     data[section][key] = value
-    with pytest.raises(pd.ParameterError) as err:
+    with pytest.raises(pn.ParameterError) as err:
         Bench.from_dict(data)
     message = str(err.value)
     assert "\n" not in message
@@ -80,37 +80,37 @@ def test_bad_values_are_refused_naming_field_value_range(bench, section, key, va
 def test_unknown_and_missing_keys(bench):
     data = _data(bench)
     data["load"]["masss"] = 17
-    with pytest.raises(pd.ParameterError, match=r"load\.masss: unknown parameter; allowed: mass"):
+    with pytest.raises(pn.ParameterError, match=r"load\.masss: unknown parameter; allowed: mass"):
         Bench.from_dict(data)
     data = _data(bench)
     del data["friction"]["stribeck_constant"]
-    with pytest.raises(pd.ParameterError, match=r"friction\.stribeck_constant: missing value"):
+    with pytest.raises(pn.ParameterError, match=r"friction\.stribeck_constant: missing value"):
         Bench.from_dict(data)
     data = _data(bench)
     del data["air"]
-    with pytest.raises(pd.ParameterError, match=r"\[air\]: missing section"):
+    with pytest.raises(pn.ParameterError, match=r"\[air\]: missing section"):
         Bench.from_dict(data)
     data = _data(bench)
     data["pump"] = {}
-    with pytest.raises(pd.ParameterError, match=r"\[pump\]: unknown section"):
+    with pytest.raises(pn.ParameterError, match=r"\[pump\]: unknown section"):
         Bench.from_dict(data)
 
 
 def test_file_errors_name_the_file(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("[load\nmass = 3\n")
-    with pytest.raises(pd.ParameterError, match="bad.toml: not valid TOML"):
+    with pytest.raises(pn.ParameterError, match="bad.toml: not valid TOML"):
         Bench.from_toml(bad)
-    with pytest.raises(pd.ParameterError, match="missing.toml: cannot read"):
+    with pytest.raises(pn.ParameterError, match="missing.toml: cannot read"):
         Bench.from_toml(tmp_path / "missing.toml")
 
 
 def test_replace_validates(bench):
     b = bench.replace(**{"friction.stribeck_constant": 50.0})
     assert b.friction.stribeck_constant == 50.0 and bench.friction.stribeck_constant == 100.0
-    with pytest.raises(pd.ParameterError, match="load.mass"):
+    with pytest.raises(pn.ParameterError, match="load.mass"):
         bench.replace(**{"load.mass": -1.0})
-    with pytest.raises(pd.ParameterError, match="load.weight: unknown"):
+    with pytest.raises(pn.ParameterError, match="load.weight: unknown"):
         bench.replace(**{"load.weight": 1.0})
 
 
@@ -118,7 +118,7 @@ def test_imperial_and_catalogue_units_and_gauge_pressures(tmp_path):
     """Units outside the built-in table go through pint; a gauge pressure is relative to
     the bench's own atmosphere."""
     pytest.importorskip("pint")
-    text = Bench.to_toml(pd.default_bench())
+    text = Bench.to_toml(pn.default_bench())
     text = text.replace('supply_pressure = "700000.0 Pa"', 'supply_pressure = "101.5 psi"')
     text = text.replace('bore = "0.08 m"', 'bore = "3.15 in"')
     text = text.replace('max_conductance = "4e-08 m^3/(s Pa)"',
@@ -131,13 +131,13 @@ def test_imperial_and_catalogue_units_and_gauge_pressures(tmp_path):
     assert bench.cylinder.bore == pytest.approx(0.08001, rel=1e-12)
     assert bench.flow.max_conductance == pytest.approx(4e-8, rel=1e-12)
     assert bench.load.mass == 17.0
-    r = pd.simulate(bench, np.zeros((50, 2)))
+    r = pn.simulate(bench, np.zeros((50, 2)))
     assert np.all(np.isfinite(r["p_P"]))
-    b = pd.default_bench()
+    b = pn.default_bench()
     assert b.replace(**{"supply.supply_pressure": "7 barg"}).supply.supply_pressure == 8e5
     assert b.replace(**{"supply.supply_pressure": "7 bar(g)",
                         "supply.atmospheric_pressure": "0.95 bar"}).supply.supply_pressure == 7.95e5
     assert b.replace(**{"supply.supply_temperature": "20 degC"}).supply.supply_temperature == \
         pytest.approx(293.15)
-    with pytest.raises(pd.ParameterError, match=r"cylinder.bore = '3 N': cannot read 'N' as a unit of m"):
+    with pytest.raises(pn.ParameterError, match=r"cylinder.bore = '3 N': cannot read 'N' as a unit of m"):
         b.replace(**{"cylinder.bore": "3 N"})

@@ -3,7 +3,7 @@ sample, so a one-sample spike still shows."""
 
 import numpy as np
 
-from pneumadrive.plots import _thin
+from pneumadrive.results.plots import _thin
 
 
 def test_a_long_line_keeps_its_envelope_and_its_spikes():

@@ -5,15 +5,17 @@ import importlib
 import sys
 import textwrap
 
+import pytest
+
 import numpy as np
 
-import pneumadrive as pd
+import pneumadrive as pn
 
 LAW = '''
 """A proportional position law with velocity feedforward: u = -k e_y + k_fv v_d."""
 from dataclasses import dataclass
 
-from pneumadrive._compile import kernel
+from pneumadrive.jit.dispatcher import kernel
 from pneumadrive.control.laws import LawGains, PositionLaw, law_plugin
 from pneumadrive.params import _q
 
@@ -34,22 +36,23 @@ class PLaw(PositionLaw):
 '''
 
 
+@pytest.mark.slow
 def test_a_law_in_one_file_runs_compiled_and_supervised(tmp_path, bench, monkeypatch):
     (tmp_path / "my_p_law.py").write_text(textwrap.dedent(LAW))
     monkeypatch.syspath_prepend(str(tmp_path))
     mod = importlib.import_module("my_p_law")
     try:
-        model, _ = pd.identify(bench)
-        traj = pd.load_scenario("paper-fig10").trajectory
+        model, _ = pn.identify(bench)
+        traj = pn.load_scenario("paper-fig10").trajectory
         law = mod.PLaw(bench, model, k=500.0)
-        compiled = pd.simulate(bench, law, trajectory=traj, duration=6.0)
-        generic = pd.simulate(bench, law, trajectory=traj, duration=6.0, compiled=False)
+        compiled = pn.simulate(bench, law, trajectory=traj, duration=6.0)
+        generic = pn.simulate(bench, law, trajectory=traj, duration=6.0, compiled=False)
         assert compiled.info["plug-ins"]["law"] == "my-p"
         for name in ("y", "p_P", "u_P"):
             np.testing.assert_array_equal(compiled[name], generic[name])
         # a P law tracks poorly, but it does move the carriage to the target
         assert abs(compiled["y"][-1] - compiled["y_d"][-1]) < 0.03 < 0.125
-        held = pd.simulate(bench, pd.SwitchingSupervisor(law, eps1=3e-3), trajectory=traj,
+        held = pn.simulate(bench, pn.SwitchingSupervisor(law, eps1=3e-3), trajectory=traj,
                            duration=6.0)
         assert held.info["plug-ins"]["supervisor"] == "paper"
         assert np.any(held["ctrl_mode"] == 1)  # it switched to pressure regulation

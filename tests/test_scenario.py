@@ -2,10 +2,10 @@
 
 import pytest
 
-import pneumadrive as pd
+import pneumadrive as pn
 from pneumadrive.errors import ParameterError
-from pneumadrive.metrics import MetricOptions
-from pneumadrive.scenario import ControllerSpec, Scenario, builtin_scenarios, load_scenario
+from pneumadrive.results.metrics import MetricOptions
+from pneumadrive.experiments.scenario import ControllerSpec, Scenario, builtin_scenarios, load_scenario
 
 
 @pytest.mark.parametrize("name", builtin_scenarios())
@@ -53,13 +53,13 @@ def test_dotted_replace_reaches_every_part_with_units():
     ({"simulation.substeps": 0}, r"simulation.substeps = 0: expected an integer"),
 ])
 def test_a_bad_change_is_refused_with_one_line(change, match):
-    with pytest.raises(pd.ParameterError, match=match):
+    with pytest.raises(pn.ParameterError, match=match):
         load_scenario("paper-fig10").replace(**change)
 
 
 def test_with_controller_validates_at_once():
     scn = load_scenario("paper-fig10")
-    with pytest.raises(pd.ParameterError, match="controller.eps2"):
+    with pytest.raises(pn.ParameterError, match="controller.eps2"):
         scn.with_controller(eps2=-1.0)
     assert scn.with_controller(eps1="0.2 mm").controller.switching.eps1 == 2e-4
     pid = load_scenario("pid").with_controller(k_pid_i=0.0)
@@ -84,12 +84,12 @@ def test_defaults_are_the_dataclasses():
 def test_a_scenario_name_is_never_a_path(name):
     data = load_scenario("paper-fig10").to_dict()
     data["name"] = name
-    with pytest.raises(pd.ParameterError, match="expected a plain name"):
+    with pytest.raises(pn.ParameterError, match="expected a plain name"):
         Scenario.from_dict(data)
 
 
 def test_compare_refuses_a_scenario_twice(capsys):
-    from pneumadrive.cli import main
+    from pneumadrive.cli.commands import main
     assert main(["compare", "paper-fig10", "paper-fig10"]) == 2
     assert "given twice" in capsys.readouterr().err
 

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import pneumadrive as pd
+import pneumadrive as pn
 from conftest import balanced_pressures
 from reference import ReferenceDrive
 
@@ -25,7 +25,7 @@ def open_loop_case(bench):
     commands = np.column_stack([u, -u])
     ref = ReferenceDrive(bench, p_p, p_n)
     states, events = ref.run(commands, TS, rtol=1e-11)
-    return commands, pd.InitialState(pressure_p=p_p, pressure_n=p_n), states, events
+    return commands, pn.InitialState(pressure_p=p_p, pressure_n=p_n), states, events
 
 
 def _errors(result, states):
@@ -34,11 +34,12 @@ def _errors(result, states):
     return ey, ep
 
 
+@pytest.mark.slow
 def test_agrees_with_independent_scipy_solution(bench, open_loop_case):
     commands, initial, states, ref_events = open_loop_case
     kinds = {k for _, k in ref_events}
     assert {"breakaway+", "breakaway-", "stick"} <= kinds
-    r = pd.simulate(bench, commands, initial=initial)
+    r = pn.simulate(bench, commands, initial=initial)
     ey, ep = _errors(r, states)
     print(f"default step (Ts/{r.info['substeps']}): max |dy| = {ey:.3e} m, max |dp| = {ep:.3e} Pa")
     assert ey <= 1e-6 and ep <= 100.0
@@ -56,7 +57,7 @@ def test_error_falls_at_the_order_of_the_scheme(bench, open_loop_case):
     commands, initial, states, _ = open_loop_case
     errors = {}
     for n in (1, 2, 4):
-        errors[n] = _errors(pd.simulate(bench, commands, initial=initial, substeps=n), states)
+        errors[n] = _errors(pn.simulate(bench, commands, initial=initial, substeps=n), states)
     print("substeps  h [ms]   max|dy| [m]   max|dp| [Pa]")
     for n, (ey, ep) in errors.items():
         print(f"{n:8d}  {1e3 * TS / n:6.3f}   {ey:.3e}     {ep:.3e}")
@@ -76,8 +77,8 @@ def test_stroke_is_never_exceeded(bench, amplitude, freq, restitution, y0):
     b = bench.replace(**{"end_stops.restitution": restitution})
     t = np.arange(1500) * TS
     u = amplitude * np.sign(np.sin(2 * np.pi * freq * t))
-    r = pd.simulate(b, np.column_stack([u, -u]),
-                    initial=pd.InitialState(position=y0, pressure_p=4e5, pressure_n=4e5))
+    r = pn.simulate(b, np.column_stack([u, -u]),
+                    initial=pn.InitialState(position=y0, pressure_p=4e5, pressure_n=4e5))
     half = b.cylinder.stroke / 2
     assert np.all(np.abs(r["y"]) <= half)
     impacts = r.events_of("impact+", "impact-")
@@ -92,7 +93,7 @@ def test_end_stop_holds_the_carriage(bench):
     """Driven into the +l/2 stop: the carriage hits it (its air cushion may push it back
     off at first), then rests against it with v = 0 while the force presses it on."""
     u = np.full((3000, 2), [10.0, -10.0])
-    r = pd.simulate(bench, u, initial=pd.InitialState(pressure_p=4e5, pressure_n=4e5))
+    r = pn.simulate(bench, u, initial=pn.InitialState(pressure_p=4e5, pressure_n=4e5))
     half = bench.cylinder.stroke / 2
     impacts = r.events_of("impact+")
     assert impacts
@@ -104,18 +105,18 @@ def test_end_stop_holds_the_carriage(bench):
 
 def test_commands_from_a_function_equal_the_array(bench):
     p_p, p_n = balanced_pressures(bench)
-    ini = pd.InitialState(pressure_p=p_p, pressure_n=p_n)
+    ini = pn.InitialState(pressure_p=p_p, pressure_n=p_n)
     f = lambda t: (2 * np.sin(t), -2 * np.sin(t))  # noqa: E731
-    a = pd.simulate(bench, f, duration=0.5, initial=ini)
+    a = pn.simulate(bench, f, duration=0.5, initial=ini)
     t = np.arange(500) * TS
-    b = pd.simulate(bench, np.column_stack([2 * np.sin(t), -2 * np.sin(t)]), initial=ini)
+    b = pn.simulate(bench, np.column_stack([2 * np.sin(t), -2 * np.sin(t)]), initial=ini)
     np.testing.assert_array_equal(a["y"], b["y"])
     assert a.t[-1] == pytest.approx(0.5)
 
 
 def test_commands_are_saturated(bench):
-    a = pd.simulate(bench, np.full((200, 2), 25.0), initial=pd.InitialState(pressure_p=3e5, pressure_n=3e5))
-    b = pd.simulate(bench, np.full((200, 2), 10.0), initial=pd.InitialState(pressure_p=3e5, pressure_n=3e5))
+    a = pn.simulate(bench, np.full((200, 2), 25.0), initial=pn.InitialState(pressure_p=3e5, pressure_n=3e5))
+    b = pn.simulate(bench, np.full((200, 2), 10.0), initial=pn.InitialState(pressure_p=3e5, pressure_n=3e5))
     np.testing.assert_array_equal(a["p_P"], b["p_P"])
     assert np.all(a["u_P"] == 10.0)
 
@@ -123,9 +124,9 @@ def test_commands_are_saturated(bench):
 def test_non_finite_state_raises_with_time_and_state(bench):
     # a needle-sized chamber on a huge valve, integrated with a 10 ms step: unstable
     wild = bench.replace(**{"cylinder.dead_volume_p": 1e-9, "flow.max_conductance": 1e-5})
-    with pytest.raises(pd.SimulationError) as err:
-        pd.simulate(wild, np.full((100, 2), [10.0, 0.0]), sample_time=1e-2, substeps=1,
-                    initial=pd.InitialState(position=-0.25, pressure_p=2e5, pressure_n=2e5))
+    with pytest.raises(pn.SimulationError) as err:
+        pn.simulate(wild, np.full((100, 2), [10.0, 0.0]), sample_time=1e-2, substeps=1,
+                    initial=pn.InitialState(position=-0.25, pressure_p=2e5, pressure_n=2e5))
     msg = str(err.value)
     assert "at t = " in msg and "p_P=" in msg
     assert err.value.time > 0 and "y" in err.value.state
@@ -138,22 +139,22 @@ def test_non_finite_state_raises_with_time_and_state(bench):
     ({"commands": np.zeros((10, 2)), "substeps": 0}, r"substeps = 0: expected an integer in \[1, 10000\]"),
     ({"commands": np.zeros((10, 2)), "duration": 2.0}, "duration = 2 s: 2000 samples, but commands has 10 rows"),
     ({"commands": lambda t: (0, 0)}, "duration: required"),
-    ({"commands": np.zeros((10, 2)), "initial": pd.InitialState(position=0.3)},
+    ({"commands": np.zeros((10, 2)), "initial": pn.InitialState(position=0.3)},
      r"initial.position = 0.3 m: outside the stroke \[-0.25, 0.25\] m"),
-    ({"commands": np.zeros((10, 2)), "initial": pd.InitialState(pressure_p=8e5)},
+    ({"commands": np.zeros((10, 2)), "initial": pn.InitialState(pressure_p=8e5)},
      r"initial.pressure_p = 800000 Pa: outside the allowed range \[100000, 700000\] Pa"),
 ])
 def test_bad_input_is_refused(bench, kwargs, match):
     commands = kwargs.pop("commands")
-    with pytest.raises(pd.ParameterError, match=match):
-        pd.simulate(bench, commands, **kwargs)
+    with pytest.raises(pn.ParameterError, match=match):
+        pn.simulate(bench, commands, **kwargs)
 
 
 def test_result_series_units_and_csv(bench, tmp_path):
     p_p, p_n = balanced_pressures(bench)
     t = np.arange(1000) * TS
     u = 2 * np.sin(2 * np.pi * t)
-    r = pd.simulate(bench, np.column_stack([u, -u]), initial=pd.InitialState(pressure_p=p_p, pressure_n=p_n))
+    r = pn.simulate(bench, np.column_stack([u, -u]), initial=pn.InitialState(pressure_p=p_p, pressure_n=p_n))
     for name in ("y", "v", "a", "p_P", "p_N", "T_P", "T_N", "x_P", "x_N", "u_P", "u_N",
                  "F_a", "F_f", "mode"):
         assert r[name].shape == r.t.shape and np.all(np.isfinite(r[name]))
@@ -179,21 +180,21 @@ def test_result_series_units_and_csv(bench, tmp_path):
 def test_a_run_too_large_for_memory_is_refused_before_allocating(monkeypatch):
     import tracemalloc
 
-    scn = pd.load_scenario("paper-fig10").replace(**{"trajectory.end": 1e6})
+    scn = pn.load_scenario("paper-fig10").replace(**{"trajectory.end": 1e6})
     tracemalloc.start()
     try:
-        with pytest.raises(pd.ParameterError, match=r"a run of 1e\+06 s at Ts = 0.001 s: "
+        with pytest.raises(pn.ParameterError, match=r"a run of 1e\+06 s at Ts = 0.001 s: "
                            r"1,000,000,001 samples x \d+ recorded rows and a chunk's \d+ "
                            r"MiB of work would hold [\d.]+ GiB, "
                            r"above the limit of 2.0 GiB \(PNEUMADRIVE_MEMORY_LIMIT\)"):
-            pd.run_scenario(scn)
+            pn.run_scenario(scn)
         assert tracemalloc.get_traced_memory()[1] < 50 * 2**20  # nothing large allocated
     finally:
         tracemalloc.stop()
     monkeypatch.setenv("PNEUMADRIVE_MEMORY_LIMIT", "20 MB")
-    with pytest.raises(pd.ParameterError, match="x 27 recorded rows and a chunk's 35 MiB of "
+    with pytest.raises(pn.ParameterError, match="x 27 recorded rows and a chunk's 35 MiB of "
                        "work would hold 117 MiB, above the limit of 19 MiB"):
-        pd.run_scenario(pd.load_scenario("paper-fig10").replace(**{"trajectory.end": 400.0}))
+        pn.run_scenario(pn.load_scenario("paper-fig10").replace(**{"trajectory.end": 400.0}))
     monkeypatch.setenv("PNEUMADRIVE_MEMORY_LIMIT", "plenty")
-    with pytest.raises(pd.ParameterError, match="PNEUMADRIVE_MEMORY_LIMIT = 'plenty': expected"):
-        pd.run_scenario(pd.load_scenario("paper-fig10"))
+    with pytest.raises(pn.ParameterError, match="PNEUMADRIVE_MEMORY_LIMIT = 'plenty': expected"):
+        pn.run_scenario(pn.load_scenario("paper-fig10"))

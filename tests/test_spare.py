@@ -1,10 +1,10 @@
-"""Memory a dropped run held serves the next run (pneumadrive._spare); memory a caller
+"""Memory a dropped run held serves the next run (pneumadrive.spare); memory a caller
 still holds is never written."""
 
 import numpy as np
 
 import pneumadrive as pn
-from pneumadrive._spare import Spare
+from pneumadrive.spare import Spare
 
 
 def test_the_spare_array_is_reused_only_when_nobody_holds_it():

@@ -6,7 +6,7 @@ import pytest
 
 import pneumadrive as pn
 from pneumadrive.control.base import Reference
-from pneumadrive.scenario import build_controller
+from pneumadrive.experiments.scenario import build_controller
 
 N = 4000  # 4 s: the first move and the stop
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-import pneumadrive as pd
+import pneumadrive as pn
 from pneumadrive.trajectory import Move, Trajectory
 
 
@@ -36,7 +36,7 @@ def test_derivatives_are_consistent_and_continuous():
     ((Move(39, 2, 0.1),), r"ends at 41 s, after trajectory.end = 40 s"),
 ])
 def test_bad_trajectories_are_refused(moves, match):
-    with pytest.raises(pd.ParameterError, match=match):
+    with pytest.raises(pn.ParameterError, match=match):
         Trajectory(0.0, moves, 40.0, 0.5, 0.25)
 
 
@@ -45,9 +45,9 @@ def test_from_dict_with_units_and_errors():
             "moves": [{"start": "1 s", "duration": "2 s", "to": "100 mm"}]}
     traj = Trajectory.from_dict(data, half_stroke=0.25)
     assert traj.moves[0].target == pytest.approx(0.1)
-    with pytest.raises(pd.ParameterError, match="trajectory.speed: unknown key"):
+    with pytest.raises(pn.ParameterError, match="trajectory.speed: unknown key"):
         Trajectory.from_dict({**data, "speed": 1}, half_stroke=0.25)
-    with pytest.raises(pd.ParameterError, match=r"moves\[0\]: expected exactly the keys"):
+    with pytest.raises(pn.ParameterError, match=r"moves\[0\]: expected exactly the keys"):
         Trajectory.from_dict({**data, "moves": [{"start": 1}]}, half_stroke=0.25)
 
 

@@ -17,8 +17,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, ClassVar
 
-from .errors import ParameterError
-from .units import format_quantity, parse_quantity
+from pneumadrive.errors import ParameterError
+from pneumadrive.units import format_quantity, parse_quantity
 
 
 def _q(unit: str, lo: float, hi: float, *, lo_open: bool = False, hi_open: bool = False,
@@ -183,7 +183,7 @@ class Friction(_Section):
     options: Any = None
 
     def _check(self) -> None:
-        from .plugins import get
+        from pneumadrive.plugins import get
 
         plugin = get("friction", self.model, field_name="friction.model")
         params = plugin.extra.get("params")
@@ -210,7 +210,7 @@ class Friction(_Section):
         """The friction section: its own keys, and those of its model's parameters."""
         if not isinstance(data, dict):
             raise ParameterError(f"[{cls.section}]: expected a table, got {data!r}")
-        from .plugins import get
+        from pneumadrive.plugins import get
 
         model = data.get("model", "stick")
         params = get("friction", model, field_name="friction.model").extra.get("params")
@@ -442,7 +442,7 @@ class Bench:
     @classmethod
     def from_toml(cls, path: str | Path) -> "Bench":
         """Read a bench from a TOML file; errors name the file and the field."""
-        from ._files import read_text
+        from pneumadrive.io.files import read_text
 
         path = Path(path)
         text = read_text(path, "bench parameter file")

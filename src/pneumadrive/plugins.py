@@ -21,7 +21,7 @@ supervisor when to hold the pressures instead of tracking the position
 
 Each plug-in declares the slots it adds to its record (the plant's parameters for
 friction, flow and chamber; its own gains and memory for a law or a supervisor) and how
-to fill them. :func:`pneumadrive.loop.build.compiled_loop` writes one module per
+to fill them. :func:`pneumadrive.engine.loop.build.loop_module` writes one module per
 combination of plug-ins, which imports each plug-in's kernels under its role's names,
 so that no kernel branches on a law code; numba caches it on disk.
 
@@ -34,8 +34,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from importlib import import_module
 
-from .errors import ParameterError
-from .layout import Slot
+from pneumadrive.errors import ParameterError
+from pneumadrive.layout import Slot
 
 # the kernels each role provides, by the name the loop calls them
 ROLES: dict[str, tuple[str, ...]] = {

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ParameterError
-from .units import format_quantity, parse_quantity
+from pneumadrive.errors import ParameterError
+from pneumadrive.units import format_quantity, parse_quantity
 
 # the profile's peak of ds/dtau, at tau = 1/2
 PEAK_RATE = 35.0 / 16.0

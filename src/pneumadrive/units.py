@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import re
 
-from .errors import ParameterError
+from pneumadrive.errors import ParameterError
 
 # SI unit of a dimension -> {accepted spelling: factor to SI}
 _UNITS: dict[str, dict[str, float]] = {

@@ -191,6 +191,7 @@ def test_super_twisting_reaches_the_surface_in_finite_time(bench, matched):
     assert np.max(np.abs(z[reached:, 0] - e_cf)) < 0.01 * 1e-3
 
 
+@pytest.mark.slow
 def test_pid_converges_on_the_matched_model(bench, matched):
     """PID is not model-based and promises no rate: it must be stable and converge (its
     integral supplies the leakage flow at rest, slowly: a time constant of seconds)."""

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-import pneumadrive as pd
+import pneumadrive as pn
 from pneumadrive.control.model import (CharacteristicData, IdentificationError, fit_control_model,
                                        identify, sample_characteristic)
 from pneumadrive.plant.drive import characteristic
@@ -72,7 +72,7 @@ def test_a_model_with_non_positive_psi_is_refused():
 
 
 def test_sampling_options_are_validated(bench):
-    with pytest.raises(pd.ParameterError, match=r"u_step = 0 V: allowed range \(0, 10\] V"):
+    with pytest.raises(pn.ParameterError, match=r"u_step = 0 V: allowed range \(0, 10\] V"):
         sample_characteristic(bench, u_step=0.0)
-    with pytest.raises(pd.ParameterError, match="n_p = 3"):
+    with pytest.raises(pn.ParameterError, match="n_p = 3"):
         sample_characteristic(bench, n_p=3)

@@ -12,7 +12,7 @@ from pneumadrive.control.laws import PositionTracking
 from pneumadrive.control.model import identify
 from pneumadrive.control.supervisors import RobustSwitching
 from pneumadrive.errors import ParameterError
-from pneumadrive.scenario import load_scenario, run_scenario
+from pneumadrive.experiments.scenario import load_scenario, run_scenario
 from pneumadrive.sensing.sensors import SensorChain
 
 
@@ -93,6 +93,7 @@ def test_its_thresholds_are_checked(bench, model):
         supervisor(bench, model, hold_force=-1.0)
 
 
+@pytest.mark.slow
 def test_a_python_law_under_it_runs_as_the_compiled_one(bench, model):
     class Wrapped:
         def __init__(self):
@@ -226,6 +227,7 @@ def test_a_move_from_a_hold_is_preloaded_towards_it_then_handed_to_position_cont
             assert ctrl.monitor()[0] == MODE_POSITION
 
 
+@pytest.mark.slow
 def test_no_stick_slip_on_the_bench_chain():
     """The strategy of issue 10 item 4 on two seeds of the bench chain: no slip, no
     runaway, the measured static error under 0.05 mm (in all 200 runs, README; seed 8

@@ -1,19 +1,21 @@
 """Chamber thermodynamics: closed chambers follow the polytropic law (docs/MODEL.md section 2)."""
 
+import pytest
 import numpy as np
 
-import pneumadrive as pd
+import pneumadrive as pn
 
 
+@pytest.mark.slow
 def test_closed_chambers_follow_p_v_k_and_the_polytropic_temperature(bench):
     # valves without leakage at 0 V are closed; no friction: an air spring
     closed = bench.replace(**{"flow.leak_fraction": 0.0, "friction.static_force_pos": 0.0,
                               "friction.static_force_neg": 0.0, "friction.coulomb_force_pos": 0.0,
                               "friction.coulomb_force_neg": 0.0, "load.viscous_friction": 0.0})
     c = closed.cylinder
-    ini = pd.InitialState(position=0.0, velocity=0.4, pressure_p=4e5, pressure_n=4e5,
+    ini = pn.InitialState(position=0.0, velocity=0.4, pressure_p=4e5, pressure_n=4e5,
                           temperature_p=300.0)
-    r = pd.simulate(closed, np.zeros((2000, 2)), initial=ini)
+    r = pn.simulate(closed, np.zeros((2000, 2)), initial=ini)
     assert np.ptp(r["y"]) > 0.02  # it really compresses and expands
     k = closed.air.polytropic_index
     vol_p = c.dead_volume_p + c.area_p * (c.stroke / 2 + r["y"])
@@ -35,8 +37,8 @@ def test_energy_of_the_air_spring_is_conserved(bench):
                            "friction.coulomb_force_pos": 0.0, "friction.coulomb_force_neg": 0.0,
                            "load.viscous_friction": 0.0})
     c = iso.cylinder
-    r = pd.simulate(iso, np.zeros((1500, 2)),
-                    initial=pd.InitialState(velocity=0.3, pressure_p=4e5, pressure_n=4e5))
+    r = pn.simulate(iso, np.zeros((1500, 2)),
+                    initial=pn.InitialState(velocity=0.3, pressure_p=4e5, pressure_n=4e5))
     vp = c.dead_volume_p + c.area_p * (c.stroke / 2 + r["y"])
     vn = c.dead_volume_n + c.area_n * (c.stroke / 2 - r["y"])
     vp0, vn0 = vp[0], vn[0]

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-import pneumadrive as pd
+import pneumadrive as pn
 from pneumadrive.params import Friction
 from pneumadrive.plant.events import ILLINOIS_STEPS, locate_event
 
@@ -46,7 +46,7 @@ FR = Friction(static_force_pos=10.0, static_force_neg=10.0, coulomb_force_pos=6.
 
 
 def _final_x(force, step):
-    r = pd.friction_rig(FR, 1.0, force, duration=0.4, step=step)
+    r = pn.friction_rig(FR, 1.0, force, duration=0.4, step=step)
     return r["x"][-1]
 
 

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import pneumadrive as pd
+import pneumadrive as pn
 from pneumadrive.plant.drive import characteristic
 from pneumadrive.plant.flow import FlowMap, flow_function, flow_law, orifice
 from pneumadrive.plant.equilibrium import leakage_equilibrium
@@ -74,8 +74,8 @@ def test_leakage_equilibrium_is_where_phi_vanishes(bench):
     t_s = bench.supply.supply_temperature
     held = bench.replace(**{"friction.static_force_pos": 5e3, "friction.static_force_neg": 5e3})
     for start in (0.7, 1.25):
-        r = pd.simulate(held, np.zeros((8000, 2)),
-                        initial=pd.InitialState(position=-bench.cylinder.stroke / 2,
+        r = pn.simulate(held, np.zeros((8000, 2)),
+                        initial=pn.InitialState(position=-bench.cylinder.stroke / 2,
                                                 pressure_p=start * p_eq, pressure_n=1e5,
                                                 temperature_p=t_s * start**e))
         assert r["y"][-1] == -bench.cylinder.stroke / 2
@@ -101,19 +101,20 @@ def test_map_round_trip_and_interpolation(bench, tmp_path):
     assert again(u_mid, p_mid) == pytest.approx(m.q[7:9, 11:13].mean(), rel=1e-12)
 
 
+@pytest.mark.slow
 def test_simulation_with_a_measured_map_matches_the_analytic_map(bench, tmp_path):
     m = _sampled_map(bench)
     m.to_csv(tmp_path / "map.csv")
     data = bench.to_toml()
     data = data.replace("[flow]\n", '[flow]\nmap_file = "map.csv"\n')
     (tmp_path / "bench.toml").write_text(data)
-    mapped = pd.Bench.from_toml(tmp_path / "bench.toml")
+    mapped = pn.Bench.from_toml(tmp_path / "bench.toml")
     assert mapped.map_path() == tmp_path / "map.csv"
     t = np.arange(2000) * 1e-3
     u = 2.0 * np.sin(2 * np.pi * t)
-    ini = pd.InitialState(pressure_p=4.5e5, pressure_n=4.5e5)
-    a = pd.simulate(bench, np.column_stack([u, -u]), initial=ini)
-    b = pd.simulate(mapped, np.column_stack([u, -u]), initial=ini)
+    ini = pn.InitialState(pressure_p=4.5e5, pressure_n=4.5e5)
+    a = pn.simulate(bench, np.column_stack([u, -u]), initial=ini)
+    b = pn.simulate(mapped, np.column_stack([u, -u]), initial=ini)
     # the map is sampled at 0.1 bar: the two plants differ only by interpolation
     assert np.max(np.abs(a["p_P"] - b["p_P"])) < 5e3
     assert np.max(np.abs(a["y"] - b["y"])) < 2e-3
@@ -132,7 +133,7 @@ def test_simulation_with_a_measured_map_matches_the_analytic_map(bench, tmp_path
 def test_malformed_maps_are_refused_with_line_and_reason(tmp_path, text, reason):
     path = tmp_path / "m.csv"
     path.write_text(text)
-    with pytest.raises(pd.ParameterError, match=reason.replace("(", r"\(")):
+    with pytest.raises(pn.ParameterError, match=reason.replace("(", r"\(")):
         FlowMap.from_csv(path)
 
 
@@ -140,7 +141,7 @@ def _bench_with_map(bench, tmp_path, m):
     m.to_csv(tmp_path / "map.csv")
     data = bench.to_toml().replace("[flow]\n", '[flow]\nmap_file = "map.csv"\n')
     (tmp_path / "bench.toml").write_text(data)
-    return pd.Bench.from_toml(tmp_path / "bench.toml")
+    return pn.Bench.from_toml(tmp_path / "bench.toml")
 
 
 @pytest.mark.parametrize("change, reason", [
@@ -155,5 +156,5 @@ def test_a_map_that_cannot_stand_for_the_valve_is_refused(bench, tmp_path, chang
     """A map covering part of the domain (it would be extrapolated silently), with the
     wrong flow sign, or with no flow: refused when the plant is packed, with the figures."""
     mapped = _bench_with_map(bench, tmp_path, change(_sampled_map(bench)))
-    with pytest.raises(pd.ParameterError, match=reason):
-        pd.simulate(mapped, np.zeros((10, 2)))
+    with pytest.raises(pn.ParameterError, match=reason):
+        pn.simulate(mapped, np.zeros((10, 2)))

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-import pneumadrive as pd
+import pneumadrive as pn
 from pneumadrive.params import Friction
 from pneumadrive.plant.rig import friction_rig
 
@@ -74,7 +74,7 @@ def test_drive_stuck_under_rippling_pressure_force_does_not_move(bench):
     p_p, p_n = balanced_pressures(bench)
     t = np.arange(10_000) * 1e-3
     u = 0.05 * np.sin(2 * np.pi * 5 * t)
-    r = pd.simulate(bench, np.column_stack([u, u]), initial=pd.InitialState(
+    r = pn.simulate(bench, np.column_stack([u, u]), initial=pn.InitialState(
         position=0.01, pressure_p=p_p, pressure_n=p_n))
     assert np.ptp(r["F_a"]) > 5.0  # the force really varies...
     assert np.max(np.abs(r["F_a"])) < bench.friction.static_force_pos
@@ -85,7 +85,7 @@ def test_drive_stuck_under_rippling_pressure_force_does_not_move(bench):
 def test_drive_breakaway_happens_where_the_force_leaves_the_band(bench):
     p_p, p_n = balanced_pressures(bench)
     u = np.full((3000, 2), 0.3)  # fill P slowly: F_a ramps up
-    r = pd.simulate(bench, u, initial=pd.InitialState(pressure_p=p_p, pressure_n=p_n),
+    r = pn.simulate(bench, u, initial=pn.InitialState(pressure_p=p_p, pressure_n=p_n),
                     substeps=4)
     away = r.events_of("breakaway+")[0]
     k = int(away.t / 1e-3)

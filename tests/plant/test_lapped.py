@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-import pneumadrive as pd
+import pneumadrive as pn
 from pneumadrive.plant.drive import characteristic, pack, plant_plugins
 from pneumadrive.plant.flow import flow_law, orifice
 
@@ -68,19 +68,20 @@ def test_an_overlap_with_a_measured_map_is_refused(bench, tmp_path):
     p = np.linspace(1e5, 7e5, 4)
     FlowMap(u, p, characteristic(bench)(u[:, None], p[None, :])).to_csv(tmp_path / "m.csv")
     b = bench.replace(**{"flow.map_file": str(tmp_path / "m.csv"), "valve.overlap": 0.5})
-    with pytest.raises(pd.ParameterError, match=r"valve.overlap = 0.5 V: a measured flow map"):
-        pd.simulate(b, np.zeros((10, 2)))
+    with pytest.raises(pn.ParameterError, match=r"valve.overlap = 0.5 V: a measured flow map"):
+        pn.simulate(b, np.zeros((10, 2)))
 
 
+@pytest.mark.slow
 def test_the_position_loop_runs_with_an_overlapped_valve(bench):
     """A dead band of 0.2 V: the loop still tracks (the model is identified from the
     lapped characteristic)."""
-    scn = pd.load_scenario("paper-fig10")
+    scn = pn.load_scenario("paper-fig10")
     scn = scn.with_bench(scn.bench.replace(**{"valve.overlap": 0.2}))
     # the paper's model (q = phi + psi u) does not fit a lapped spool: refused unless allowed
-    with pytest.raises(pd.IdentificationError, match=r"R\^2 psi\+ 0\.\d+.*below 0.96.*"
+    with pytest.raises(pn.IdentificationError, match=r"R\^2 psi\+ 0\.\d+.*below 0.96.*"
                        r"valve.overlap = 0.2 V.*allow_poor_fit"):
-        pd.run_scenario(scn)
+        pn.run_scenario(scn)
     scn = scn.replace(**{"identification.allow_poor_fit": True})
-    m = pd.run_scenario(scn).metrics
+    m = pn.run_scenario(scn).metrics
     assert m["max_dynamic_error_m"] < 5e-3

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-import pneumadrive as pd
+import pneumadrive as pn
 from pneumadrive.plant.drive import pack
 from pneumadrive.plant.friction.lugre import bristle_rate, lugre_force, stribeck_level
 from pneumadrive.plant.friction.stick import sliding_friction
@@ -45,10 +45,11 @@ def _held(bench, force, duration=1.5):
     p_p = 4e5
     p_n = (c.area_p * p_p - b.external_force - force) / c.area_n
     n = int(duration / 1e-3)
-    return pd.simulate(b, np.zeros((n, 2)), substeps=4,
-                       initial=pd.InitialState(pressure_p=p_p, pressure_n=p_n))
+    return pn.simulate(b, np.zeros((n, 2)), substeps=4,
+                       initial=pn.InitialState(pressure_p=p_p, pressure_n=p_n))
 
 
+@pytest.mark.slow
 def test_presliding_is_sigma0_stiff_and_bounded(lugre):
     """Below F_s the carriage creeps to a bounded displacement: for a small force f,
     y -> f / sigma0 (quasi-statically, dz = dy (1 - sigma0 z / g), so
@@ -84,10 +85,10 @@ def test_lugre_is_chosen_in_the_bench_file_and_refuses_stray_keys(tmp_path, lugr
     path = tmp_path / "b.toml"
     path.write_text(text.replace('bristle_stiffness = "1000000.0 N/m"',
                                  'bristle_stiffness = "2e5 N/m"'))
-    again = pd.Bench.from_toml(path)
+    again = pn.Bench.from_toml(path)
     assert again.friction.options.bristle_stiffness == 2e5
     path.write_text(text.replace('model = "lugre"', 'model = "stick"'))
-    with pytest.raises(pd.ParameterError, match=r"friction.bristle_damping: unknown parameter"):
-        pd.Bench.from_toml(path)
-    with pytest.raises(pd.ParameterError, match=r"friction.model = 'dahl': must be one of"):
+    with pytest.raises(pn.ParameterError, match=r"friction.bristle_damping: unknown parameter"):
+        pn.Bench.from_toml(path)
+    with pytest.raises(pn.ParameterError, match=r"friction.model = 'dahl': must be one of"):
         lugre.replace(**{"friction.model": "dahl"})

@@ -19,6 +19,7 @@ def _volumes(bench, y):
 
 
 @pytest.mark.parametrize("h", [5.0, 30.0, 200.0])
+@pytest.mark.slow
 def test_a_sealed_chamber_at_rest_relaxes_to_the_wall_with_its_time_constant(h):
     """m c_v dT/dt = h A_w (T_w - T) at constant volume and mass: T - T_w decays as
     exp(-t / tau), tau = m c_v / (h A_w), A_w the chamber's wetted area."""

@@ -75,15 +75,15 @@ def test_a_step_in_the_signal_derivative_is_recovered_in_finite_time():
 def test_the_chain_runs_either_form_with_configurable_gains():
     """Both forms inside the compiled loop on the paper's switching experiment; gains and
     L come from the chain's parameters."""
-    import pneumadrive as pd
+    import pneumadrive as pn
     from pneumadrive.sensing.sensors import SensorChain
-    scn = pd.load_scenario("paper-fig10")
+    scn = pn.load_scenario("paper-fig10")
     scn = scn.with_sensors(scn.sensors.with_seed(1))  # a seed where the supervisor holds
-    first = pd.run_scenario(scn).metrics
-    second = pd.run_scenario(scn.with_sensors(SensorChain(acceleration="levant2",
+    first = pn.run_scenario(scn).metrics
+    second = pn.run_scenario(scn.with_sensors(SensorChain(acceleration="levant2",
                                                           seed=1))).metrics
     assert first["slip_events_after_switch"] == second["slip_events_after_switch"] == []
     assert second["max_dynamic_error_m"] < 3e-3
     # a gain changes the estimate, hence the run
-    other = pd.run_scenario(scn.with_sensors(SensorChain(levant1_gain_1=2.0, seed=1))).result
-    assert not np.array_equal(other["a_meas"], pd.run_scenario(scn).result["a_meas"])
+    other = pn.run_scenario(scn.with_sensors(SensorChain(levant1_gain_1=2.0, seed=1))).result
+    assert not np.array_equal(other["a_meas"], pn.run_scenario(scn).result["a_meas"])

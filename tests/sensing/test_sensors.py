@@ -4,9 +4,9 @@ analogue velocity stage; reproducibility; the paper's conclusions through the ch
 import numpy as np
 import pytest
 
-import pneumadrive as pd
+import pneumadrive as pn
 from pneumadrive.faults import NO_FAULTS
-from pneumadrive.scenario import load_scenario, run_scenario
+from pneumadrive.experiments.scenario import load_scenario, run_scenario
 from pneumadrive.sensing.sensors import (SENSOR_MEMORY, SensorChain, adc, measure, noise_table,
                                          pack_sensors, potentiometer, start_velocity_stage,
                                          velocity_stage)
@@ -97,13 +97,13 @@ def test_ideal_sensors_give_the_exact_states():
 
 
 def test_bad_chain_parameters_are_refused():
-    with pytest.raises(pd.ParameterError, match="sensors.acceleration = 'euler'"):
+    with pytest.raises(pn.ParameterError, match="sensors.acceleration = 'euler'"):
         SensorChain(acceleration="euler")
-    with pytest.raises(pd.ParameterError, match=r"sensors.seed = -1: expected an integer"):
+    with pytest.raises(pn.ParameterError, match=r"sensors.seed = -1: expected an integer"):
         SensorChain(seed=-1)
-    with pytest.raises(pd.ParameterError, match=r"sensors.velocity_cutoff = 0 Hz: outside"):
+    with pytest.raises(pn.ParameterError, match=r"sensors.velocity_cutoff = 0 Hz: outside"):
         SensorChain(velocity_cutoff=0.0)
-    with pytest.raises(pd.ParameterError, match="sensors.pressure_gain: unknown parameter"):
+    with pytest.raises(pn.ParameterError, match="sensors.pressure_gain: unknown parameter"):
         SensorChain.from_dict({"pressure_gain": 1})
 
 

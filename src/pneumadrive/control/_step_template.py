@@ -1,12 +1,12 @@
 """Template of the compiled controller for one (law, supervisor) pair.
 
-Not imported as it is: :func:`pneumadrive.loop.build.control_module` writes a module of
+Not imported as it is: :func:`pneumadrive.engine.loop.build.control_module` writes a module of
 this text with the marked block replaced by the imports of the chosen plug-ins'
 kernels (``law_command``, ``supervisor_decide``), and numba caches that module.
 """
 # <plug-ins>
 # </plug-ins>
-from pneumadrive._compile import kernel
+from pneumadrive.jit.dispatcher import kernel
 from pneumadrive.control.base import MODE_PRESSURE
 from pneumadrive.control.pressure import pressure_command
 

@@ -23,9 +23,9 @@ from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
-from ..layout import Record, Slot
-from ..params import Bench
-from .model import DEGREE, ControlModel
+from pneumadrive.layout import Record, Slot
+from pneumadrive.params import Bench
+from pneumadrive.control.model import DEGREE, ControlModel
 
 
 class Measurement(NamedTuple):
@@ -49,6 +49,14 @@ class Reference(NamedTuple):
 
 @runtime_checkable
 class Controller(Protocol):
+    """What a controller of your own provides (any object with these two methods; the
+    built-in laws and supervisors are compiled ones of the same contract).
+
+    ``reset(measurement, reference)`` is called once before the first sample;
+    ``step(t, measurement, reference)`` at every sample t = k Ts returns the two valve
+    commands ``(u_P, u_N)`` in volts, held until the next sample.
+    """
+
     def reset(self, measurement: Measurement, reference: Reference) -> None: ...
 
     def step(self, t: float, measurement: Measurement, reference: Reference) -> tuple[float, float]: ...

@@ -13,10 +13,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..codegen import fill, load, plugin_imports
-from ..layout import Record, cell, fresh
-from ..plugins import PlugIn, get
-from .base import MODE_POSITION, Measurement, Reference, pack_model, start_memory, supervisor_record
+from pneumadrive.jit.codegen import fill, load, plugin_imports
+from pneumadrive.layout import Record, cell, fresh
+from pneumadrive.plugins import PlugIn, get
+from pneumadrive.control.base import MODE_POSITION, Measurement, Reference, pack_model, start_memory, supervisor_record
 
 
 @cache

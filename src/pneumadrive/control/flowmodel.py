@@ -1,6 +1,6 @@
 """Compiled evaluation of the control model's phi and psi from its record (Eq. 6)."""
 
-from .._compile import kernel
+from pneumadrive.jit.dispatcher import kernel
 
 
 @kernel

@@ -4,8 +4,8 @@ and the command that gives a wanted jerk. ``M`` is the control model's record
 
 from __future__ import annotations
 
-from .._compile import kernel
-from .flowmodel import gain, leakage
+from pneumadrive.jit.dispatcher import kernel
+from pneumadrive.control.flowmodel import gain, leakage
 
 
 @kernel

@@ -16,8 +16,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..errors import ParameterError
-from ..params import Bench, _q, _Section
+from pneumadrive.errors import ParameterError
+from pneumadrive.params import Bench, _q, _Section
 
 DEGREE = 5
 
@@ -112,7 +112,7 @@ def sample_characteristic(bench: Bench, *, u_step: float = _GRID.u_step,
     ``characteristic`` (q_m(u, p) in kg/s) defaults to the bench's flow stage (its
     measured map if it has one) at T_S.
     """
-    from ..plant.drive import characteristic as plant_characteristic
+    from pneumadrive.plant.drive import characteristic as plant_characteristic
 
     lim = bench.valve.command_limit
     if not 0 < u_step <= lim:

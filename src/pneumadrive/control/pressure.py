@@ -6,9 +6,9 @@ u_X = (-f_X - k_X e_X) / g_X makes e_X' = -k_X e_X for both chambers (matched mo
 
 from __future__ import annotations
 
-from .._compile import kernel
-from .flowmodel import gain, leakage
-from .lie import volumes
+from pneumadrive.jit.dispatcher import kernel
+from pneumadrive.control.flowmodel import gain, leakage
+from pneumadrive.control.lie import volumes
 
 
 @kernel

@@ -39,9 +39,9 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ..errors import ParameterError
-from ..layout import Record, Slot
-from ..units import parse_quantity
+from pneumadrive.errors import ParameterError
+from pneumadrive.layout import Record, Slot
+from pneumadrive.units import parse_quantity
 
 SENSOR_SHAPES = ("stuck", "dropout", "spike", "drift", "noise")
 #: target -> its shapes (the codes of the kernels are the indices)
@@ -287,7 +287,7 @@ def case(name: str, start: float | str, **more) -> Fault:
 
 fault_case = case  # the public name (pneumadrive.fault_case)
 
-from .guard import GUARD_REASONS, Guard, pack_guard  # noqa: E402
+from pneumadrive.faults.guard import GUARD_REASONS, Guard, pack_guard  # noqa: E402
 
 __all__ = ["CASES", "FAULT", "Fault", "case", "fault_case", "GUARD_REASONS", "Guard", "NO_FAULTS", "SENSOR_SHAPES", "TARGETS",
            "check_faults", "pack_faults", "pack_guard", "parse_faults"]

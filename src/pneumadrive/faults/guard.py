@@ -40,10 +40,10 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
-from .._compile import kernel
-from ..errors import ParameterError
-from ..layout import Record, Slot
-from ..params import _q, _Section
+from pneumadrive.jit.dispatcher import kernel
+from pneumadrive.errors import ParameterError
+from pneumadrive.layout import Record, Slot
+from pneumadrive.params import _q, _Section
 
 #: reason codes (GUARD_MEMORY.reason) -> the metrics' words
 GUARD_REASONS = {

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from .._compile import kernel
+from pneumadrive.jit.dispatcher import kernel
 
 # target codes (the order of faults.TARGETS)
 T_SUPPLY, T_POSITION, T_VELOCITY, T_PRESSURE_P, T_PRESSURE_N, T_VALVE_P, T_VALVE_N, T_LOAD = (

@@ -28,9 +28,9 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-from .._outfolder import write_atomic
-from ..errors import ParameterError
-from .variables import Var, base_units, controller_variables, drive_variables
+from pneumadrive.io.outfolder import write_atomic
+from pneumadrive.errors import ParameterError
+from pneumadrive.fmi.variables import Var, base_units, controller_variables, drive_variables
 
 KINDS = ("drive", "controller")
 FMI_VERSIONS = ("2.0", "3.0")
@@ -81,8 +81,8 @@ def export_fmu(kind: str, scenario, out, *, fmi: str = "2.0", overwrite: bool = 
 
     The file is whole or absent: it is built aside and renamed into place.
     """
-    from .._version import __version__
-    from ..scenario import Scenario, _toml, load_scenario
+    from pneumadrive._version import __version__
+    from pneumadrive.experiments.scenario import Scenario, _toml, load_scenario
 
     if kind not in KINDS:
         raise ParameterError(f"kind = {kind!r}: expected one of {', '.join(KINDS)}")

@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .._version import __version__
-from ..errors import ParameterError, SimulationError
-from .variables import Var, controller_variables
+from pneumadrive._version import __version__
+from pneumadrive.errors import ParameterError, SimulationError
+from pneumadrive.fmi.variables import Var, controller_variables
 
 
 class Core:
@@ -35,7 +35,7 @@ class Core:
     kind = ""
 
     def __init__(self, resources: str | Path):
-        from ..scenario import Scenario
+        from pneumadrive.experiments.scenario import Scenario
 
         res = Path(resources)
         self.export = json.loads((res / "export.json").read_text(encoding="utf-8"))
@@ -104,7 +104,7 @@ class Adapter:
     lib = None
 
     def _adapt(self, default_experiment, unit_attribute: bool) -> None:
-        from .._version import __version__
+        from pneumadrive._version import __version__
 
         self.core = core = self.core_class(Path(self.resources))
         self.description = core.description
@@ -160,12 +160,12 @@ class DriveCore(Core):
     kind = "drive"
 
     def variables(self):
-        from . import drive_variables_for
+        from pneumadrive.fmi import drive_variables_for
 
         return drive_variables_for(self.scenario)
 
     def initialise(self):
-        from ..steppable import Drive
+        from pneumadrive.engine.steppable import Drive
 
         scn = self.scenario
         changed = self._changed()
@@ -208,9 +208,9 @@ class ControllerCore(Core):
         return controller_variables()
 
     def initialise(self):
-        from ..control.base import Measurement, Reference
-        from ..control.model import identify
-        from ..scenario import build_controller
+        from pneumadrive.control.base import Measurement, Reference
+        from pneumadrive.control.model import identify
+        from pneumadrive.experiments.scenario import build_controller
 
         scn = self.scenario
         model, _ = identify(scn.bench, u_step=scn.identification.u_step,
@@ -233,7 +233,7 @@ class ControllerCore(Core):
         spare.step(0.0, m0, r0)
 
     def advance(self, current_time, step_size):
-        from ..control.base import Measurement, Reference
+        from pneumadrive.control.base import Measurement, Reference
 
         count = self._samples(current_time, step_size)
         if count != 1:

@@ -16,7 +16,7 @@ from pythonfmu import (Boolean, DefaultExperiment, Fmi2Causality, Fmi2Initial, F
                        Fmi2Variability, Integer, Real)
 from pythonfmu.enums import Fmi2Status
 
-from ._core import Adapter, ControllerCore, DriveCore
+from pneumadrive.fmi._core import Adapter, ControllerCore, DriveCore
 
 TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
 CAUSALITY = {"input": Fmi2Causality.input, "output": Fmi2Causality.output,

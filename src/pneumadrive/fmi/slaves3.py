@@ -15,8 +15,8 @@ from pythonfmu3 import (Boolean, DefaultExperiment, Fmi3Causality, Fmi3Initial, 
                         Fmi3Status, Fmi3Variability, Float64, Int32)
 from pythonfmu3.unit import Unit
 
-from ._core import Adapter, ControllerCore, DriveCore
-from .variables import base_units
+from pneumadrive.fmi._core import Adapter, ControllerCore, DriveCore
+from pneumadrive.fmi.variables import base_units
 
 TYPES = {"Real": Float64, "Integer": Int32, "Boolean": Boolean}
 CAUSALITY = {"input": Fmi3Causality.input, "output": Fmi3Causality.output,

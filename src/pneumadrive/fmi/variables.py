@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 
-from ..loop.signals import CONTROL_SIGNALS, SIGNALS
-from ..params import _SECTIONS, Bench, _Section
+from pneumadrive.engine.loop.signals import CONTROL_SIGNALS, SIGNALS
+from pneumadrive.params import _SECTIONS, Bench, _Section
 
 
 @dataclass(frozen=True)

@@ -12,10 +12,10 @@ energy balance with Newton's law of heat exchange instead, for a bench that give
 
 from __future__ import annotations
 
-from .._compile import kernel
-from ..layout import Slot
-from ..plugins import PlugIn, register
-from .state import TH_N, TH_P
+from pneumadrive.jit.dispatcher import kernel
+from pneumadrive.layout import Slot
+from pneumadrive.plugins import PlugIn, register
+from pneumadrive.plant.state import TH_N, TH_P
 
 
 @kernel
@@ -61,6 +61,6 @@ def chamber_plugin(bench) -> PlugIn:
     the paper's polytropic chambers."""
     if bench.chamber.heat_transfer is None:
         return POLYTROPIC
-    from .thermal import THERMAL
+    from pneumadrive.plant.thermal import THERMAL
 
     return THERMAL

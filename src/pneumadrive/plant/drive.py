@@ -2,7 +2,7 @@
 
 The plant's record is the core below (geometry, load, air, spool dynamics, supply)
 plus the slots of its plug-ins (friction law, flow stage), packed once per
-simulation. The kernels that integrate it are in :mod:`pneumadrive.loop.template`.
+simulation. The kernels that integrate it are in :mod:`pneumadrive.engine.loop._plant_template`.
 """
 
 from __future__ import annotations
@@ -12,12 +12,12 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..layout import Record, Slot
-from ..params import Bench
-from ..plugins import PlugIn
-from ..errors import ParameterError
-from .flow import ISO6358, TABLE, flow_table
-from .lapped import LAPPED
+from pneumadrive.layout import Record, Slot
+from pneumadrive.params import Bench
+from pneumadrive.plugins import PlugIn
+from pneumadrive.errors import ParameterError
+from pneumadrive.plant.flow import ISO6358, TABLE, flow_table
+from pneumadrive.plant.lapped import LAPPED
 
 CORE = (
     Slot("mass", "kg", "moving mass M"),
@@ -63,8 +63,8 @@ def flow_plugin(bench) -> PlugIn:
 
 def plant_plugins(bench: Bench) -> tuple[PlugIn, PlugIn, PlugIn]:
     """(friction, flow, chamber) plug-ins of a bench."""
-    from .chamber import chamber_plugin
-    from .friction import friction_plugin
+    from pneumadrive.plant.chamber import chamber_plugin
+    from pneumadrive.plant.friction import friction_plugin
 
     return friction_plugin(bench), flow_plugin(bench), chamber_plugin(bench)
 

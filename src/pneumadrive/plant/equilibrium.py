@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from .._roots import brentq
-from ..errors import ParameterError
-from ..params import Bench
-from .drive import characteristic
+from pneumadrive._roots import brentq
+from pneumadrive.errors import ParameterError
+from pneumadrive.params import Bench
+from pneumadrive.plant.drive import characteristic
 
 
 def _zero_flow_pressure(q, u, lo, hi):

@@ -16,10 +16,10 @@ from pathlib import Path
 import numpy as np
 
 
-from .._compile import kernel
-from ..errors import ParameterError
-from ..layout import Slot
-from ..plugins import PlugIn, register
+from pneumadrive.jit.dispatcher import kernel
+from pneumadrive.errors import ParameterError
+from pneumadrive.layout import Slot
+from pneumadrive.plugins import PlugIn, register
 
 
 @kernel
@@ -199,7 +199,7 @@ class FlowMap:
         The rows must cover the full rectangular grid of the distinct u and p values once.
         A malformed file is refused with its line number and the reason.
         """
-        from .._files import MAP_LIMIT, check_file
+        from pneumadrive.io.files import MAP_LIMIT, check_file
 
         path = Path(path)
         check_file(path, "flow map", MAP_LIMIT)

@@ -14,10 +14,10 @@ not 0; at 0 the bench keeps the critical-centre map (``iso6358``) untouched.
 
 from __future__ import annotations
 
-from .._compile import kernel
-from ..layout import Slot
-from ..plugins import PlugIn, register
-from .flow import ISO6358, orifice
+from pneumadrive.jit.dispatcher import kernel
+from pneumadrive.layout import Slot
+from pneumadrive.plugins import PlugIn, register
+from pneumadrive.plant.flow import ISO6358, orifice
 
 
 @kernel

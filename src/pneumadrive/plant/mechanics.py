@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from .._compile import kernel
-from .state import EV_IMPACT_NEG, EV_IMPACT_POS, PN, PP, V, Y
+from pneumadrive.jit.dispatcher import kernel
+from pneumadrive.plant.state import EV_IMPACT_NEG, EV_IMPACT_POS, PN, PP, V, Y
 
 # A rebound slower than this [m/s] ends as a lasting contact: no Zeno bouncing.
 MIN_REBOUND_SPEED = 1e-3

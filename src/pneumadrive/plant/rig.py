@@ -13,12 +13,12 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..errors import ParameterError, SimulationError
-from ..params import Friction
-from ..result import Event, Result
-from .events import locate_event
-from .friction.stick import mode_at_rest, resting_friction, sliding_friction
-from .state import EVENT_TIME_TOL
+from pneumadrive.errors import ParameterError, SimulationError
+from pneumadrive.params import Friction
+from pneumadrive.results.result import Event, Result
+from pneumadrive.plant.events import locate_event
+from pneumadrive.plant.friction.stick import mode_at_rest, resting_friction, sliding_friction
+from pneumadrive.plant.state import EVENT_TIME_TOL
 
 
 def friction_rig(friction: Friction, mass: float, force: Callable[[float, float, float], float],

@@ -7,7 +7,7 @@ the declaration, in its order (tests/test_layout.py checks that they agree).
 
 from __future__ import annotations
 
-from ..layout import Record, Slot, TupleLayout
+from pneumadrive.layout import Record, Slot, TupleLayout
 
 STATE = TupleLayout("state", (
     Slot("y", "m", "carriage position, in [-l/2, l/2]"),

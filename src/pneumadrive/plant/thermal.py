@@ -22,9 +22,9 @@ from __future__ import annotations
 
 import math
 
-from .._compile import kernel
-from ..layout import Slot
-from ..plugins import PlugIn, register
+from pneumadrive.jit.dispatcher import kernel
+from pneumadrive.layout import Slot
+from pneumadrive.plugins import PlugIn, register
 
 
 @kernel

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 
-from .._compile import kernel
+from pneumadrive.jit.dispatcher import kernel
 
 
 @kernel

@@ -29,14 +29,14 @@ from typing import ClassVar
 
 import numpy as np
 
-from .._compile import kernel
-from .._spare import Spare
-from ..faults.kernels import (T_POSITION, T_PRESSURE_N, T_PRESSURE_P, T_VELOCITY,
+from pneumadrive.jit.dispatcher import kernel
+from pneumadrive.spare import Spare
+from pneumadrive.faults.kernels import (T_POSITION, T_PRESSURE_N, T_PRESSURE_P, T_VELOCITY,
                               sensor_reading)
-from ..errors import ParameterError
-from ..layout import Record, Slot
-from ..params import _q, _Section
-from .differentiator import levant1, levant2
+from pneumadrive.errors import ParameterError
+from pneumadrive.layout import Record, Slot
+from pneumadrive.params import _q, _Section
+from pneumadrive.sensing.differentiator import levant1, levant2
 
 METHODS = ("levant1", "levant2")
 
@@ -200,7 +200,7 @@ def noise_table(chain: SensorChain, samples: int, start: int = 0) -> np.ndarray:
     take 2.2 ms in one thread, a tenth of its closed loop, and 1.3 ms on two cores."""
     if chain.ideal:
         return np.zeros((4, 1))
-    # the table a finished run drew, if nobody holds it now (pneumadrive._spare)
+    # the table a finished run drew, if nobody holds it now (pneumadrive.spare)
     out = _NOISE.get(samples, lambda: np.empty((4, samples)))
     b = NOISE_BLOCK
     blocks = range(start // b, (start + samples - 1) // b + 1)

@@ -9,10 +9,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..._compile import kernel
-from ...params import _q
-from ..lie import by_linearisation, lf3y
-from .base import LawGains, PositionLaw, law_plugin
+from pneumadrive.jit.dispatcher import kernel
+from pneumadrive.params import _q
+from pneumadrive.control.lie import by_linearisation, lf3y
+from pneumadrive.control.laws.base import LawGains, PositionLaw, law_plugin
 
 
 @dataclass(frozen=True)

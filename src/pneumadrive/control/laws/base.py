@@ -17,11 +17,11 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 from typing import ClassVar
 
-from ...errors import ParameterError
-from ...layout import Record, Slot
-from ...params import _Section
-from ...plugins import PlugIn, register
-from ..builtin import BuiltinController
+from pneumadrive.errors import ParameterError
+from pneumadrive.layout import Record, Slot
+from pneumadrive.params import _Section
+from pneumadrive.plugins import PlugIn, register
+from pneumadrive.control.builtin import BuiltinController
 
 
 @dataclass(frozen=True)

@@ -10,11 +10,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..._compile import kernel
-from ...errors import ParameterError
-from ...params import _q
-from ..lie import by_linearisation, lf3y
-from .base import LawGains, PositionLaw, law_plugin
+from pneumadrive.jit.dispatcher import kernel
+from pneumadrive.errors import ParameterError
+from pneumadrive.params import _q
+from pneumadrive.control.lie import by_linearisation, lf3y
+from pneumadrive.control.laws.base import LawGains, PositionLaw, law_plugin
 
 
 @dataclass(frozen=True)
@@ -65,3 +65,10 @@ class PositionTracking(PositionLaw):
 
     def __init__(self, bench, model, gains: PositionGains | None = None, **kwargs):
         super().__init__(bench, model, gains, **kwargs)
+
+
+#: the law named for its method, like the other laws (``PositionTracking`` is its older
+#: name, kept)
+FeedbackLinearising = PositionTracking
+#: its gains, named for the law
+LinearisingGains = PositionGains

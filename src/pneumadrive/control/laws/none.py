@@ -5,8 +5,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..._compile import kernel
-from .base import LawGains, law_plugin
+from pneumadrive.jit.dispatcher import kernel
+from pneumadrive.control.laws.base import LawGains, law_plugin
 
 
 @dataclass(frozen=True)

@@ -9,10 +9,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
-from ..._compile import kernel
-from ...layout import Slot
-from ...params import _q
-from .base import LawGains, PositionLaw, law_plugin
+from pneumadrive.jit.dispatcher import kernel
+from pneumadrive.layout import Slot
+from pneumadrive.params import _q
+from pneumadrive.control.laws.base import LawGains, PositionLaw, law_plugin
 
 
 @dataclass(frozen=True)

@@ -9,11 +9,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..._compile import kernel
-from ...layout import Slot
-from ...params import _q
-from ..lie import by_linearisation, order2_surface
-from .base import LawGains, PositionLaw, law_plugin
+from pneumadrive.jit.dispatcher import kernel
+from pneumadrive.layout import Slot
+from pneumadrive.params import _q
+from pneumadrive.control.lie import by_linearisation, order2_surface
+from pneumadrive.control.laws.base import LawGains, PositionLaw, law_plugin
 
 
 @dataclass(frozen=True)

@@ -11,12 +11,12 @@ record starts with the pressure law's gains k_p, k_n (Eq. 25), used in MODE_PRES
 
 from __future__ import annotations
 
-from ..base import PRESSURE_GAINS, supervisor_record
-from .hold import PressureRegulation
-from .none import NO_SUPERVISOR
-from .paper import SwitchingParams, SwitchingSupervisor
-from .robust import RobustParams, RobustSwitching
-from .settle import SettleParams, SettleSwitching
+from pneumadrive.control.base import PRESSURE_GAINS, supervisor_record
+from pneumadrive.control.supervisors.hold import PressureRegulation
+from pneumadrive.control.supervisors.none import NO_SUPERVISOR
+from pneumadrive.control.supervisors.paper import SwitchingParams, SwitchingSupervisor
+from pneumadrive.control.supervisors.robust import RobustParams, RobustSwitching
+from pneumadrive.control.supervisors.settle import SettleParams, SettleSwitching
 
 __all__ = ["NO_SUPERVISOR", "PRESSURE_GAINS", "PressureRegulation", "RobustParams",
            "RobustSwitching", "SettleParams", "SettleSwitching", "SwitchingParams",

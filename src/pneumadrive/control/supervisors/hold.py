@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-from ..._compile import kernel
-from ...errors import ParameterError
-from ...layout import Record
-from ...plugins import PlugIn, register
-from ..base import MODE_PRESSURE, supervisor_record
-from ..builtin import BuiltinController
-from ..laws.none import NONE, NoGains
+from pneumadrive.jit.dispatcher import kernel
+from pneumadrive.errors import ParameterError
+from pneumadrive.layout import Record
+from pneumadrive.plugins import PlugIn, register
+from pneumadrive.control.base import MODE_PRESSURE, supervisor_record
+from pneumadrive.control.builtin import BuiltinController
+from pneumadrive.control.laws.none import NONE, NoGains
 
 
 @kernel

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from ..._compile import kernel
-from ...plugins import PlugIn, register
+from pneumadrive.jit.dispatcher import kernel
+from pneumadrive.plugins import PlugIn, register
 
 
 @kernel

@@ -21,14 +21,14 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 from typing import ClassVar
 
-from ..._compile import kernel
-from ...errors import ParameterError
-from ...layout import Slot, fresh
-from ...params import _q, _Section
-from ...plugins import PlugIn, register
-from ..base import MODE_POSITION, MODE_PRESSURE, pack_model, start_memory, supervisor_record
-from ..builtin import BuiltinController
-from ..pressure import pressure_command
+from pneumadrive.jit.dispatcher import kernel
+from pneumadrive.errors import ParameterError
+from pneumadrive.layout import Slot, fresh
+from pneumadrive.params import _q, _Section
+from pneumadrive.plugins import PlugIn, register
+from pneumadrive.control.base import MODE_POSITION, MODE_PRESSURE, pack_model, start_memory, supervisor_record
+from pneumadrive.control.builtin import BuiltinController
+from pneumadrive.control.pressure import pressure_command
 
 
 @kernel

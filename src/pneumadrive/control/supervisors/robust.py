@@ -37,13 +37,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 
-from ..._compile import kernel
-from ...errors import ParameterError
-from ...layout import Slot
-from ...params import _q
-from ...plugins import PlugIn, register
-from ..base import MODE_POSITION, MODE_PRESSURE, supervisor_record
-from .paper import SwitchingSupervisor, SwitchTest
+from pneumadrive.jit.dispatcher import kernel
+from pneumadrive.errors import ParameterError
+from pneumadrive.layout import Slot
+from pneumadrive.params import _q
+from pneumadrive.plugins import PlugIn, register
+from pneumadrive.control.base import MODE_POSITION, MODE_PRESSURE, supervisor_record
+from pneumadrive.control.supervisors.paper import SwitchingSupervisor, SwitchTest
 
 
 @kernel

@@ -29,13 +29,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 
-from ..._compile import kernel
-from ...errors import ParameterError
-from ...layout import Slot
-from ...params import _q
-from ...plugins import PlugIn, register
-from ..base import MODE_CORRECTING, MODE_POSITION, MODE_PRESSURE, supervisor_record
-from .robust import RobustParams, RobustSwitching
+from pneumadrive.jit.dispatcher import kernel
+from pneumadrive.errors import ParameterError
+from pneumadrive.layout import Slot
+from pneumadrive.params import _q
+from pneumadrive.plugins import PlugIn, register
+from pneumadrive.control.base import MODE_CORRECTING, MODE_POSITION, MODE_PRESSURE, supervisor_record
+from pneumadrive.control.supervisors.robust import RobustParams, RobustSwitching
 
 # the sub-states while the pressures are regulated
 _REST, _RAMP, _STOP, _DONE, _PRELOAD = 0, 1, 2, 3, 4

@@ -5,11 +5,11 @@ To add a friction law: a module here providing the ``friction`` role's kernels
 and its import below.
 """
 
-from . import lugre, stick  # noqa: F401  (registers the plug-ins)
+from pneumadrive.plant.friction import lugre, stick  # noqa: F401  (registers the plug-ins)
 
 
 def friction_plugin(bench):
     """The friction plug-in a bench names (``friction.model``)."""
-    from ...plugins import get
+    from pneumadrive.plugins import get
 
     return get("friction", bench.friction.model, field_name="friction.model")

@@ -25,12 +25,12 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
-from ..._compile import kernel
-from ...layout import Slot
-from ...params import _q, _Section
-from ...plugins import ROLES, PlugIn, register
-from ..mechanics import applied_force, end_stop_margin, impact, with_motion
-from ..state import EV_BREAKAWAY_NEG, EV_BREAKAWAY_POS, EV_STICK, V, Y, Z
+from pneumadrive.jit.dispatcher import kernel
+from pneumadrive.layout import Slot
+from pneumadrive.params import _q, _Section
+from pneumadrive.plugins import ROLES, PlugIn, register
+from pneumadrive.plant.mechanics import applied_force, end_stop_margin, impact, with_motion
+from pneumadrive.plant.state import EV_BREAKAWAY_NEG, EV_BREAKAWAY_POS, EV_STICK, V, Y, Z
 
 
 @dataclass(frozen=True)

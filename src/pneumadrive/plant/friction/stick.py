@@ -15,11 +15,11 @@ import math
 
 import numpy as np
 
-from ..._compile import kernel
-from ...layout import Slot
-from ...plugins import ROLES, PlugIn, register
-from ..mechanics import applied_force, end_stop_margin, impact, with_motion
-from ..state import EV_BREAKAWAY_NEG, EV_BREAKAWAY_POS, EV_REVERSAL, EV_STICK, V, Y
+from pneumadrive.jit.dispatcher import kernel
+from pneumadrive.layout import Slot
+from pneumadrive.plugins import ROLES, PlugIn, register
+from pneumadrive.plant.mechanics import applied_force, end_stop_margin, impact, with_motion
+from pneumadrive.plant.state import EV_BREAKAWAY_NEG, EV_BREAKAWAY_POS, EV_REVERSAL, EV_STICK, V, Y
 
 
 @kernel
