@@ -25,7 +25,7 @@ LAYERS = (
     {"control"},
     {"engine"},
     {"experiments"},
-    {"fmi"},
+    {"fmi", "calibration"},
     {"cli", "__main__"},
 )
 LAYER = {part: i for i, parts in enumerate(LAYERS) for part in parts}

@@ -25,6 +25,10 @@ The public API, by step of an experiment:
 - results and figures: :class:`Result`, :class:`Event`, :func:`compute_metrics` with
   :class:`MetricOptions`, :func:`plot_drive`, :func:`plot_experiment`,
   :func:`plot_identification`
+- calibration to recordings of one's own drive: :func:`read_recording` (a drive
+  recording or a friction test), :func:`fit_friction_tests` (seal friction, its static
+  and Coulomb forces growing with the chambers' pressures: :class:`SealFriction`) and
+  :func:`leave_one_pressure_out`
 - errors: :class:`ParameterError` (a ``ValueError``), :class:`SimulationError`
 """
 
@@ -57,6 +61,9 @@ _LAZY = {
     "Experiment": "experiments.scenario", "Scenario": "experiments.scenario",
     "load_scenario": "experiments.scenario", "run_scenario": "experiments.scenario",
     "sweep": "experiments.campaign",
+    "read_recording": "calibration.recording",
+    **dict.fromkeys(("SealFriction", "fit_friction_tests", "leave_one_pressure_out"),
+                    "calibration.friction_tests"),
 }
 
 __all__ = sorted(_LAZY)

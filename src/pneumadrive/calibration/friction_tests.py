@@ -1,0 +1,353 @@
+"""Friction tests: the friction a recording shows, and seal friction fitted to it.
+
+In a friction test the carriage is moved by something else (a test machine), so the
+friction is what the bench's force balance leaves (docs/MODEL.md, Eq. 11):
+
+    F_f = S_P p_P - S_N p_N - P_atm (S_P - S_N) - F_ext - M a - b v
+
+with F_ext the force measured on the rod (sign of ``load.external_load``), v and a the
+carriage's velocity and acceleration, estimated from the recorded position by a local
+quadratic fit over a window of time (which takes irregular samples as they come).
+
+Seal friction (:class:`SealFriction`): a seal's lips are pressed on the bore by their
+preload and by the pressure of the chamber each lip faces, and dry friction is a friction
+coefficient times that normal force. Its static and Coulomb forces therefore grow
+linearly with the chambers' gauge pressures, differently in each direction of motion
+(a lip is shaped for one direction):
+
+    F_s,d = F_s0,d + k_sP,d (p_P - P_atm) + k_sN,d (p_N - P_atm)
+    F_c,d = F_c0,d + k_cP,d (p_P - P_atm) + k_cN,d (p_N - P_atm)      d = + or -
+
+sliding as Tustin/Stribeck friction between them, ``s (F_c + (F_s - F_c) exp(-c |v|))``,
+plus the bench's viscous term. The shipped tests (a 25.7 mm cylinder, O-ring and X-ring
+seals at 1 to 7 bar) show it: the median sliding friction grows from 3.4 to 6.0 N (+y)
+and 5.9 to 9.8 N (-y) for the O-ring. A chamber vented in every test pins no pressure
+coefficient of its own: those are left out of the fit and said so.
+
+The fit (:func:`fit_friction_tests`) has two stages, each fitting what the data pin best:
+the static forces from the breakaway peaks (the largest friction right after each
+reversal), a linear least-squares fit; then the Coulomb forces, the Stribeck constant
+and the viscous coefficient from the sliding samples, a nonlinear one. Standard errors
+come from each stage's Jacobian, scaled by its residual variance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pneumadrive.calibration.recording import Recording
+from pneumadrive.errors import ParameterError
+
+#: half-width of the window the velocity and acceleration are fitted over [s]
+WINDOW = 0.03
+#: slower than this [m/s] is not sliding, for the Coulomb fit
+SLIDING = 2e-3
+#: a breakaway is sought this long after a reversal [s]
+BREAKAWAY_WINDOW = 0.4
+
+
+def motion(t: np.ndarray, y: np.ndarray, half_width: float = WINDOW):
+    """Velocity and acceleration at each sample: the slope and twice the curvature of a
+    quadratic fitted by least squares to the samples within ``half_width`` of it (the
+    nearest five where fewer are that close)."""
+    n = t.size
+    lo = np.searchsorted(t, t - half_width, side="left")
+    hi = np.searchsorted(t, t + half_width, side="right")
+    v = np.empty(n)
+    a = np.empty(n)
+    for i in range(n):
+        j0, j1 = lo[i], hi[i]
+        if j1 - j0 < 5:
+            j0, j1 = max(0, min(i - 2, n - 5)), min(n, max(i + 3, 5))
+        dt = t[j0:j1] - t[i]
+        basis = np.stack((np.ones_like(dt), dt, dt * dt), axis=1)
+        coef, *_ = np.linalg.lstsq(basis, y[j0:j1], rcond=None)
+        v[i], a[i] = coef[1], 2.0 * coef[2]
+    return v, a
+
+
+@dataclass(frozen=True)
+class FrictionSamples:
+    """What a friction test shows: at each sample, the velocity [m/s], the chambers'
+    gauge pressures [Pa] and the friction force [N] the force balance leaves."""
+
+    name: str
+    t: np.ndarray
+    v: np.ndarray
+    gauge_p: np.ndarray
+    gauge_n: np.ndarray
+    friction: np.ndarray
+
+    def pressure(self) -> float:
+        """The test's typical gauge pressure of chamber P [Pa] (its median)."""
+        return float(np.median(self.gauge_p))
+
+
+def friction_samples(recording: Recording, bench) -> FrictionSamples:
+    """The force balance of a friction test on ``bench`` (its areas, mass, viscous
+    coefficient and atmospheric pressure)."""
+    if recording.kind != "friction":
+        raise ParameterError(f"{recording.path}: a {recording.kind} recording, not a "
+                             "friction test (t [s], y_meas [m], F_ext_meas [N], ...)")
+    c, atm = bench.cylinder, bench.supply.atmospheric_pressure
+    n = recording.t.size
+    p_p = recording["p_P_meas"] if "p_P_meas" in recording else np.full(n, atm)
+    p_n = recording["p_N_meas"] if "p_N_meas" in recording else np.full(n, atm)
+    v, a = motion(recording.t, recording["y_meas"])
+    applied = c.area_p * p_p - c.area_n * p_n - atm * (c.area_p - c.area_n)
+    friction = (applied - recording["F_ext_meas"] - bench.load.mass * a
+                - bench.load.viscous_friction * v)
+    return FrictionSamples(recording.name, recording.t, v, p_p - atm, p_n - atm, friction)
+
+
+# --- seal friction -----------------------------------------------------------------------
+
+#: the seal model's parameters, in the order of :meth:`SealFriction.vector`, with units
+SEAL_PARAMETERS = {
+    "static_force_pos": "N", "static_gain_pos_p": "N/Pa", "static_gain_pos_n": "N/Pa",
+    "static_force_neg": "N", "static_gain_neg_p": "N/Pa", "static_gain_neg_n": "N/Pa",
+    "coulomb_force_pos": "N", "coulomb_gain_pos_p": "N/Pa", "coulomb_gain_pos_n": "N/Pa",
+    "coulomb_force_neg": "N", "coulomb_gain_neg_p": "N/Pa", "coulomb_gain_neg_n": "N/Pa",
+    "stribeck_constant": "s/m", "viscous_friction": "N s/m",
+}
+
+
+@dataclass(frozen=True)
+class SealFriction:
+    """Seal friction (see the module's docstring): forces at zero gauge pressure [N],
+    their growth with each chamber's gauge pressure [N/Pa], by direction; the Stribeck
+    constant [s/m] and the viscous coefficient [N s/m]."""
+
+    static_force_pos: float
+    static_gain_pos_p: float
+    static_gain_pos_n: float
+    static_force_neg: float
+    static_gain_neg_p: float
+    static_gain_neg_n: float
+    coulomb_force_pos: float
+    coulomb_gain_pos_p: float
+    coulomb_gain_pos_n: float
+    coulomb_force_neg: float
+    coulomb_gain_neg_p: float
+    coulomb_gain_neg_n: float
+    stribeck_constant: float
+    viscous_friction: float
+
+    def static(self, direction: int, gauge_p, gauge_n):
+        """F_s [N] (a magnitude) for breakaway in ``direction`` (+1, -1)."""
+        if direction > 0:
+            return (self.static_force_pos + self.static_gain_pos_p * gauge_p
+                    + self.static_gain_pos_n * gauge_n)
+        return (self.static_force_neg + self.static_gain_neg_p * gauge_p
+                + self.static_gain_neg_n * gauge_n)
+
+    def coulomb(self, direction: int, gauge_p, gauge_n):
+        """F_c [N] (a magnitude) sliding in ``direction`` (+1, -1)."""
+        if direction > 0:
+            return (self.coulomb_force_pos + self.coulomb_gain_pos_p * gauge_p
+                    + self.coulomb_gain_pos_n * gauge_n)
+        return (self.coulomb_force_neg + self.coulomb_gain_neg_p * gauge_p
+                + self.coulomb_gain_neg_n * gauge_n)
+
+    def sliding(self, v, gauge_p, gauge_n):
+        """The friction force [N] sliding at v [m/s] (v != 0), with the viscous term."""
+        v = np.asarray(v, dtype=float)
+        pos = v > 0
+        fs = np.where(pos, self.static(1, gauge_p, gauge_n), self.static(-1, gauge_p, gauge_n))
+        fc = np.where(pos, self.coulomb(1, gauge_p, gauge_n),
+                      self.coulomb(-1, gauge_p, gauge_n))
+        dry = fc + (fs - fc) * np.exp(-self.stribeck_constant * np.abs(v))
+        return np.sign(v) * dry + self.viscous_friction * v
+
+    def as_dict(self) -> dict[str, float]:
+        """The parameters by name, in SI units."""
+        return {name: getattr(self, name) for name in SEAL_PARAMETERS}
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A fitted parameter: its value, unit, standard error and 95 % interval."""
+
+    value: float
+    unit: str
+    stderr: float
+    pinned: bool = True
+    why: str = ""
+
+    @property
+    def interval(self) -> tuple[float, float]:
+        return (self.value - 1.96 * self.stderr, self.value + 1.96 * self.stderr)
+
+
+@dataclass(frozen=True)
+class FrictionFit:
+    """Seal friction fitted to friction tests: the model, each parameter's estimate,
+    the breakaway peaks and sliding samples it was fitted to, and the residuals."""
+
+    model: SealFriction
+    estimates: dict[str, Estimate]
+    rms_sliding: float
+    rms_breakaway: float
+    breakaways: list = field(repr=False)
+    tests: list = field(repr=False)
+
+    def unpinned(self) -> dict[str, str]:
+        """The parameters the data cannot pin, with why."""
+        return {k: e.why for k, e in self.estimates.items() if not e.pinned}
+
+
+def breakaway_peaks(samples: FrictionSamples, window: float = BREAKAWAY_WINDOW):
+    """(direction, gauge_p, gauge_n, force) of each breakaway: after each reversal of the
+    motion, the largest friction in the new direction before the carriage has slid for
+    ``window`` seconds."""
+    s = np.sign(samples.v)
+    moving = np.flatnonzero(np.abs(samples.v) > SLIDING)
+    peaks = []
+    if moving.size < 2:
+        return peaks
+    # a reversal: consecutive moving samples of opposite signs
+    sign = s[moving]
+    turns = np.flatnonzero(sign[1:] != sign[:-1])
+    for k in turns:
+        start = moving[k]                 # last sample moving the old way
+        direction = int(sign[k + 1])
+        end = np.searchsorted(samples.t, samples.t[moving[k + 1]] + window, side="right")
+        seg = slice(start, max(end, start + 1))
+        force = direction * samples.friction[seg]
+        j = start + int(np.argmax(force))
+        peaks.append((direction, float(samples.gauge_p[j]), float(samples.gauge_n[j]),
+                      float(force.max())))
+    return peaks
+
+
+#: a chamber whose gauge pressure spans less than this over all tests pins no coefficient [Pa]
+PRESSURE_SPAN = 0.2e5
+
+
+def _span(tests: list[FrictionSamples], chamber: str) -> float:
+    values = np.concatenate([getattr(t, f"gauge_{chamber}") for t in tests])
+    return float(values.max() - values.min())
+
+
+def fit_friction_tests(recordings, bench) -> FrictionFit:
+    """Fit :class:`SealFriction` to friction tests (``Recording`` objects of kind
+    ``"friction"``) on ``bench``; see the module's docstring for the method."""
+    from scipy.optimize import least_squares
+
+    tests = [friction_samples(r, bench) for r in recordings]
+    if not tests:
+        raise ParameterError("fit_friction_tests: no friction test given")
+    spans = {c: _span(tests, c) for c in ("p", "n")}
+    chambers = [c for c in ("p", "n") if spans[c] >= PRESSURE_SPAN]
+    dropped = {c: f"chamber {c.upper()}'s pressure spans {spans[c] / 1e5:.2g} bar over the "
+                  f"tests (less than {PRESSURE_SPAN / 1e5:g} bar; vented?): its effect cannot "
+                  "be told from the force at zero pressure" for c in ("p", "n")
+               if c not in chambers}
+    estimates: dict[str, Estimate] = {}
+    values: dict[str, float] = {}
+
+    # stage 1: static forces from the breakaway peaks, a line in the pressures per side
+    peaks = [p for t in tests for p in breakaway_peaks(t)]
+    res_static = []
+    for direction, side in ((1, "pos"), (-1, "neg")):
+        rows = [p for p in peaks if p[0] == direction]
+        names = [f"static_force_{side}"] + [f"static_gain_{side}_{c}" for c in chambers]
+        if len(rows) < len(names) + 1:
+            raise ParameterError(f"friction tests: {len(rows)} breakaways towards "
+                                 f"{'+' if direction > 0 else '-'}y; the fit needs at least "
+                                 f"{len(names) + 1} (tests that reverse the motion)")
+        gp = np.array([r[1] for r in rows])
+        gn = np.array([r[2] for r in rows])
+        f = np.array([r[3] for r in rows])
+        basis = np.stack([np.ones_like(f)] + [gp if c == "p" else gn for c in chambers], axis=1)
+        coef, *_ = np.linalg.lstsq(basis, f, rcond=None)
+        resid = f - basis @ coef
+        res_static.append(resid)
+        dof = max(len(f) - len(coef), 1)
+        cov = np.linalg.pinv(basis.T @ basis) * (resid @ resid) / dof
+        for name, value, var in zip(names, coef, np.diag(cov)):
+            values[name] = float(value)
+            estimates[name] = Estimate(float(value), SEAL_PARAMETERS[name],
+                                       float(np.sqrt(max(var, 0.0))))
+    for c, why in dropped.items():
+        for side in ("pos", "neg"):
+            for kind in ("static", "coulomb"):
+                name = f"{kind}_gain_{side}_{c}"
+                values[name] = 0.0
+                estimates[name] = Estimate(0.0, SEAL_PARAMETERS[name], float("inf"),
+                                           pinned=False, why=why)
+
+    # stage 2: Coulomb forces, Stribeck constant and viscous coefficient from sliding
+    v = np.concatenate([t.v for t in tests])
+    gp = np.concatenate([t.gauge_p for t in tests])
+    gn = np.concatenate([t.gauge_n for t in tests])
+    f = np.concatenate([t.friction for t in tests])
+    keep = np.abs(v) > SLIDING
+    v, gp, gn, f = v[keep], gp[keep], gn[keep], f[keep]
+    free = ([f"coulomb_force_{s}" for s in ("pos", "neg")]
+            + [f"coulomb_gain_{s}_{c}" for s in ("pos", "neg") for c in chambers]
+            + ["stribeck_constant", "viscous_friction"])
+    scale = np.array([1.0 if "force" in n else 1e-5 if "gain" in n else 100.0 if
+                      "stribeck" in n else 10.0 for n in free])
+
+    def model_of(x):
+        return SealFriction(**{**values, **dict(zip(free, x * scale))})
+
+    def residual(x):
+        return model_of(x).sliding(v, gp, gn) - f
+
+    start = np.array([np.median(np.abs(f[v > 0])), np.median(np.abs(f[v < 0]))]
+                     + [0.0] * (len(free) - 4) + [100.0, 0.0]) / scale
+    lower = np.array([0.0, 0.0] + [-np.inf] * (len(free) - 4) + [0.0, 0.0])
+    fit = least_squares(residual, start, bounds=(lower, np.inf), x_scale="jac")
+    dof = max(v.size - len(free), 1)
+    sigma2 = float(fit.fun @ fit.fun) / dof
+    cov = np.linalg.pinv(fit.jac.T @ fit.jac) * sigma2
+    for name, x, var, s in zip(free, fit.x, np.diag(cov), scale):
+        values[name] = float(x * s)
+        estimates[name] = Estimate(float(x * s), SEAL_PARAMETERS[name],
+                                   float(np.sqrt(max(var, 0.0)) * s))
+    slowest = float(np.min(np.abs(v)))
+    if values["stribeck_constant"] * slowest > 7.0:  # exp(-7) < 1e-3
+        e = estimates["stribeck_constant"]
+        estimates["stribeck_constant"] = Estimate(
+            e.value, e.unit, e.stderr, pinned=False,
+            why=f"the Stribeck decay (1/c = {1e3 / e.value:.3g} mm/s) ends below the slowest "
+                f"sliding sample ({1e3 * slowest:.3g} mm/s): the tests do not see it")
+    model = SealFriction(**values)
+    static_resid = np.concatenate(res_static) if res_static else np.zeros(1)
+    return FrictionFit(model=model, estimates={k: estimates[k] for k in SEAL_PARAMETERS},
+                       rms_sliding=float(np.sqrt(np.mean(fit.fun ** 2))),
+                       rms_breakaway=float(np.sqrt(np.mean(static_resid ** 2))),
+                       breakaways=peaks, tests=tests)
+
+
+def median_sliding(samples: FrictionSamples, direction: int, model: SealFriction | None = None):
+    """The median sliding friction [N, a magnitude] in ``direction`` of a test, measured
+    or (with ``model``) predicted at the same samples."""
+    pick = direction * samples.v > SLIDING
+    if model is None:
+        force = samples.friction[pick]
+    else:
+        force = model.sliding(samples.v[pick], samples.gauge_p[pick], samples.gauge_n[pick])
+    return float(np.median(direction * force))
+
+
+def leave_one_pressure_out(recordings, bench) -> list[dict]:
+    """For each test, fit on the others and predict its median sliding friction in each
+    direction: ``{"test", "pressure" [Pa gauge], "direction", "measured", "predicted",
+    "error"}`` (relative), one row a test and direction."""
+    rows = []
+    recordings = list(recordings)
+    for i, held in enumerate(recordings):
+        fit = fit_friction_tests(recordings[:i] + recordings[i + 1:], bench)
+        samples = friction_samples(held, bench)
+        for direction in (1, -1):
+            measured = median_sliding(samples, direction)
+            predicted = median_sliding(samples, direction, fit.model)
+            rows.append({"test": held.name, "pressure": samples.pressure(),
+                         "direction": direction, "measured": measured,
+                         "predicted": predicted, "error": predicted / measured - 1.0})
+    return rows
