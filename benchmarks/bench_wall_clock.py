@@ -109,7 +109,10 @@ def median(cmd, env, runs, before=None) -> tuple[float, float]:
 KERNEL = """
 import statistics, time
 import pneumadrive as pn
-from pneumadrive.experiments.scenario import build_controller
+try:
+    from pneumadrive.experiments.scenario import build_controller
+except ImportError:  # a revision before the package was grouped
+    from pneumadrive.scenario import build_controller
 from pneumadrive.sensing.sensors import SensorChain
 scn = pn.load_scenario("paper-fig10")
 model, _ = pn.identify(scn.bench)
@@ -137,7 +140,7 @@ class Tree:
         # a user's installation keeps Python's bytecode (pip compiles it on install); a
         # machine that sets PYTHONDONTWRITEBYTECODE would recompile every module each run
         self.env.pop("PYTHONDONTWRITEBYTECODE", None)
-        self.cli = [sys.executable, "-c", "import sys; from pneumadrive.cli.commands import main; "
+        self.cli = [sys.executable, "-c", "import sys; from pneumadrive.cli import main; "
                     "sys.exit(main())"]
 
     def empty_cache(self) -> None:
