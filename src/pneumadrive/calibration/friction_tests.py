@@ -135,21 +135,19 @@ class SealFriction:
     stribeck_constant: float
     viscous_friction: float
 
+    def _affine(self, kind: str, direction: int, gauge_p, gauge_n):
+        side = "pos" if direction > 0 else "neg"
+        return (getattr(self, f"{kind}_force_{side}")
+                + getattr(self, f"{kind}_gain_{side}_p") * gauge_p
+                + getattr(self, f"{kind}_gain_{side}_n") * gauge_n)
+
     def static(self, direction: int, gauge_p, gauge_n):
         """F_s [N] (a magnitude) for breakaway in ``direction`` (+1, -1)."""
-        if direction > 0:
-            return (self.static_force_pos + self.static_gain_pos_p * gauge_p
-                    + self.static_gain_pos_n * gauge_n)
-        return (self.static_force_neg + self.static_gain_neg_p * gauge_p
-                + self.static_gain_neg_n * gauge_n)
+        return self._affine("static", direction, gauge_p, gauge_n)
 
     def coulomb(self, direction: int, gauge_p, gauge_n):
         """F_c [N] (a magnitude) sliding in ``direction`` (+1, -1)."""
-        if direction > 0:
-            return (self.coulomb_force_pos + self.coulomb_gain_pos_p * gauge_p
-                    + self.coulomb_gain_pos_n * gauge_n)
-        return (self.coulomb_force_neg + self.coulomb_gain_neg_p * gauge_p
-                + self.coulomb_gain_neg_n * gauge_n)
+        return self._affine("coulomb", direction, gauge_p, gauge_n)
 
     def sliding(self, v, gauge_p, gauge_n):
         """The friction force [N] sliding at v [m/s] (v != 0), with the viscous term."""
