@@ -146,6 +146,8 @@ def test_the_forked_compiles_kernels_and_the_builtin_plugins_resolve():
     for role in plugins.ROLES:
         for name in plugins.available(role):
             plugin = plugins.get(role, name)
+            if not plugin.module.startswith("pneumadrive."):
+                continue  # a test's own plug-in from outside the package
             for role_name in plugins.ROLES[role]:
                 assert callable(plugin.kernel(role_name)), (name, role_name)
 
