@@ -11,7 +11,12 @@ import pytest
 
 import numpy as np
 
+from pneumadrive.jit import door
 from pneumadrive.jit.dispatcher import Kernel, await_compiled, kernel
+
+# the twin dispatcher is behind numba's door; with it shut (CI's second leg) kernels are
+# numba's own and these tests have nothing to test
+pytestmark = pytest.mark.skipif(not door.OPEN, reason="the numba door is shut")
 
 
 @kernel
