@@ -220,3 +220,15 @@ def test_the_metrics_have_the_same_bits_wherever_the_signals_lie():
             buf[offset:] = v
             moved[k] = buf[offset:]
         assert compute_metrics(result(t, moved)) == a, offset
+
+
+def test_a_slip_while_held_inside_the_settling_window_is_a_slip_not_settling():
+    """Held pressures (ctrl_mode 1) make a breakaway a slip of the cure, even within the
+    settling time after the stop: it is not the move settling under position control."""
+    t, s = experiment()
+    s["ctrl_mode"][1050:] = 1.0                      # held from 1.05 s on
+    events = slip(s, t, 1100, 1150, 0.2e-3)          # 0.1 s after the stop
+    m = compute_metrics(result(t, s, events), MetricOptions(settling_time=0.5))
+    assert m["settling_slip_events"] == []
+    assert [e["t"] for e in m["slip_events"]] == [pytest.approx(t[1100] - 0.4 * TS)]
+    assert [e["t"] for e in m["slip_events_after_switch"]] == [pytest.approx(t[1100] - 0.4 * TS)]

@@ -70,3 +70,20 @@ def test_the_rig_passes_the_sliding_direction_to_the_force():
     assert order_mode > 3.5
     assert err_sign[2] > 10 * err_mode[2]
     assert ILLINOIS_STEPS == 100  # the drive's pinned runs rely on Illinois first
+
+
+def test_the_illinois_steps_locate_a_smooth_root_in_few_evaluations():
+    """Regula falsi with the Illinois modification converges superlinearly: a smooth g
+    is located to 1e-12 of the step in about ten evaluations (halving the wrong end's g
+    takes ten times as many, and bisection about forty)."""
+    calls = []
+
+    def value_at(f, args, data):
+        calls.append(f)
+        return np.exp(-3.0 * f) - 0.4
+
+    g = lambda f: np.exp(-3.0 * f) - 0.4  # noqa: E731
+    frac, _, converged = locate_event(lambda f, a, d: f, value_at, (), None, g(0.0), 1.0,
+                                      g(1.0), 1.0, 1e-12)
+    assert converged and frac == pytest.approx(np.log(2.5) / 3.0, abs=1e-12)
+    assert len(calls) <= 15

@@ -92,3 +92,27 @@ def test_drive_breakaway_happens_where_the_force_leaves_the_band(bench):
     assert r["F_a"][k] <= bench.friction.static_force_pos < r["F_a"][k + 1]
     assert np.all(r["y"][: k + 1] == 0.0)
     assert r["y"][k + 2] > 0.0
+
+
+@pytest.mark.parametrize("direction", [1, -1])
+def test_a_drive_stopping_in_an_asymmetric_band_sticks_on_the_wide_side(bench, direction):
+    """The carriage slides against a force F_a that lies inside the band on the side
+    where the band is wide (F_s of 400 N that way, 100 N the other): the motion stops and
+    it sticks, though |F_a| is beyond the narrow side's F_s. Both the start at rest and
+    the stop test the side F_a lies on, with that side's F_s."""
+    wide, narrow = 400.0, 100.0
+    fs_pos, fs_neg = (narrow, wide) if direction > 0 else (wide, narrow)
+    bench = bench.replace(**{"friction.static_force_pos": fs_pos,
+                             "friction.static_force_neg": fs_neg,
+                             "friction.coulomb_force_pos": 60.0,
+                             "friction.coulomb_force_neg": 60.0})
+    c = bench.cylinder
+    p_p = 4.0e5
+    f_a = -direction * 250.0        # against the motion, inside the wide side only
+    p_n = (p_p * c.area_p - bench.external_force - f_a) / c.area_n
+    r = pn.simulate(bench, np.zeros((600, 2)), initial=pn.InitialState(
+        position=0.0, velocity=direction * 0.02, pressure_p=p_p, pressure_n=p_n))
+    assert [e.kind for e in r.events] == ["stick"]
+    k = int(r.events[0].t / 1e-3) + 1
+    assert np.all(r["v"][k:] == 0.0) and np.ptp(r["y"][k:]) == 0.0
+    assert np.all(direction * r["F_a"][k:] < -narrow)    # beyond the narrow side's F_s
