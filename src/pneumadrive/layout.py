@@ -22,10 +22,16 @@ code needs of it is derived from that declaration:
 
 from __future__ import annotations
 
+import os
 from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
+
+#: kernels run as plain Python (numba's NUMBA_DISABLE_JIT=1, read as numba reads it,
+#: without importing numba): records are then np.record, whose slots read as attributes
+#: (P.mass) the way the compiled kernels read them, so a breakpoint works in a kernel
+_PLAIN_PYTHON = os.environ.get("NUMBA_DISABLE_JIT", "0").strip() not in ("", "0")
 
 
 @dataclass(frozen=True)
@@ -68,6 +74,8 @@ class Record(_Declared):
     def __init__(self, name: str, slots: tuple[Slot, ...]):
         super().__init__(name, slots)
         self.dtype = np.dtype([(s.name, s.kind, s.shape) for s in slots], align=True)
+        if _PLAIN_PYTHON:  # kernels run as Python: records read by attribute (np.record)
+            self.dtype = np.dtype((np.record, self.dtype))
 
     def zeros(self) -> np.void:
         """A record with every slot zero (a memory before its reset)."""
