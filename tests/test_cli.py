@@ -4,6 +4,7 @@ import csv
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -261,3 +262,14 @@ def test_an_unknown_format_is_refused_before_anything_runs(tmp_path, capsys):
     assert "--format 'csv,xls': expected one or more of csv, npz, parquet" in \
         capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.slow
+def test_warmup_show_names_each_generated_module_by_its_plugins(capsys):
+    assert main(["warmup", "--show", "paper-fig10"]) == 0
+    lines = [x.split(": ", 1) for x in capsys.readouterr().out.splitlines() if ": " in x]
+    modules = {name.strip(): Path(path) for name, path in lines}
+    loop = [m for m in modules if m.startswith(
+        "pneumadrive_loop_stick_iso6358_polytropic_linearising_paper_")]
+    assert len(loop) == 1 and modules[loop[0]].is_file()
+    assert "def run_closed_loop" in modules[loop[0]].read_text()

@@ -407,15 +407,18 @@ def _cmd_warmup(args) -> int:
     from pneumadrive.sensing.sensors import SensorChain
     from pneumadrive.engine.simulate import simulate
 
+    from pneumadrive.jit.codegen import LOADED
+
     names = builtin_scenarios() if not args.scenarios else args.scenarios
     t0 = time.perf_counter()
     seen = set()
     for name in names:
         scn = load_scenario(name)
         key = (scn.bench.friction.model, scn.controller.position_law, scn.controller.law)
-        if key in seen:
+        if key in seen and not args.show:
             continue
         seen.add(key)
+        before = set(LOADED)
         # the trajectory up to its last move and a second of the static phase after it
         last = scn.trajectory.moves[-1] if scn.trajectory.moves else None
         short = scn.replace(**{"trajectory.end": min(scn.trajectory.end,
@@ -427,6 +430,9 @@ def _cmd_warmup(args) -> int:
             if args.faults:   # the loop's other specialisation: with the fault hooks
                 run_scenario(short.with_sensors(chain).replace(**{"guard.enabled": "true"}))
         print(f"ready: {name}", file=sys.stderr)
+        if args.show:  # the generated modules this scenario runs, to open or break in
+            for module in sorted(set(LOADED) - before) or ["(loaded for an earlier one)"]:
+                print(f"  {module}: {LOADED.get(module, '')}".rstrip(": "))
     simulate(load_scenario(names[0]).bench, np.zeros((10, 2)))
     from pneumadrive.engine.ahead import compile_small_kernels
 
@@ -524,6 +530,9 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--faults", action="store_true",
                    help="also the closed loop with the faults' and the guard's hooks (compiled "
                    "apart: a run without either does without them)")
+    w.add_argument("--show", action="store_true",
+                   help="print the generated modules each scenario runs, with their files "
+                   "(to read a traceback or set a breakpoint under NUMBA_DISABLE_JIT=1)")
     w.set_defaults(func=_cmd_warmup)
     fmu = sub.add_parser("export-fmu", help="a scenario's drive or controller as an FMI 2.0 "
                          "or 3.0 co-simulation FMU (needs the fmi extra)")

@@ -10,7 +10,9 @@ replaced, typically by the imports of the plug-ins' kernels under their role's n
 The modules are written into pneumadrive's cache folder (named after the package's source,
 see :mod:`pneumadrive.jit.dispatcher`); a module's name is a hash of its text and of its
 plug-ins' source files, so an edited plug-in, even one outside the package, never runs
-stale.
+stale; the name begins with the module's kind and its plug-ins' names
+(``pneumadrive_loop_stick_iso6358_polytropic_linearising_paper_<hash>``), so a
+traceback or a typing error that points into one says which it is.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 import os
+import re
 import sys
 from pathlib import Path
 
@@ -59,6 +62,9 @@ def _folder() -> Path:
 
 _SEEN: set[tuple[str, str]] = set()
 
+#: the generated modules this process loaded, by name: their files (``warmup --show``)
+LOADED: dict[str, Path] = {}
+
 
 def is_cached(module, function: str) -> bool:
     """Whether numba's disk cache holds ``function`` of a generated module (if not, its
@@ -76,8 +82,9 @@ def is_cached(module, function: str) -> bool:
 
 def load(kind: str, text: str, plugins: list[PlugIn]):
     """Write (once) and import the module of ``text``, generated for ``plugins``."""
-    digest = hashlib.sha256((text + _source_digest(plugins)).encode()).hexdigest()[:16]
-    name = f"pneumadrive_{kind}_{digest}"
+    digest = hashlib.sha256((text + _source_digest(plugins)).encode()).hexdigest()[:12]
+    readable = "_".join(re.sub(r"\W", "_", p.name) for p in plugins)
+    name = f"pneumadrive_{kind}_{readable}_{digest}"
     if name in sys.modules:
         return sys.modules[name]
     path = _folder() / f"{name}.py"
@@ -90,4 +97,5 @@ def load(kind: str, text: str, plugins: list[PlugIn]):
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     spec.loader.exec_module(module)
+    LOADED[name] = path
     return module
