@@ -24,6 +24,7 @@ _UNITS: dict[str, dict[str, float]] = {
     "Pa/s": {"Pa/s": 1.0, "kPa/s": 1e3, "bar/s": 1e5, "mbar/s": 1e2, "MPa/s": 1e6},
     "N/m": {"N/m": 1.0, "N/mm": 1e3, "N/um": 1e6},
     "N s/m": {"N s/m": 1.0, "N/(m/s)": 1.0},
+    "N/Pa": {"N/Pa": 1.0, "N/bar": 1e-5, "N/kPa": 1e-3, "N/MPa": 1e-6},
     "s/m": {"s/m": 1.0},
     "K": {"K": 1.0},
     "J/(kg K)": {"J/(kg K)": 1.0},

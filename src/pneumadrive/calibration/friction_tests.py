@@ -195,6 +195,23 @@ class FrictionFit:
         """The parameters the data cannot pin, with why."""
         return {k: e.why for k, e in self.estimates.items() if not e.pinned}
 
+    def bench(self, bench):
+        """``bench`` with this seal friction (``friction.model = "seal"``): the fitted
+        forces, gains and Stribeck constant, and the fitted viscous term added to the
+        bench's (the force balance took the bench's out before fitting)."""
+        m = self.model
+        changes = {"friction.model": "seal",
+                   "load.viscous_friction": bench.load.viscous_friction + m.viscous_friction,
+                   "friction.stribeck_constant": m.stribeck_constant}
+        for name, value in m.as_dict().items():
+            if name.startswith(("static_", "coulomb_")):
+                changes[f"friction.{name}"] = value
+        # a Coulomb force above its static one is held at it, as the plug-in does
+        for side in ("pos", "neg"):
+            changes[f"friction.coulomb_force_{side}"] = min(
+                changes[f"friction.coulomb_force_{side}"], changes[f"friction.static_force_{side}"])
+        return bench.replace(**changes)
+
 
 def breakaway_peaks(samples: FrictionSamples, window: float = BREAKAWAY_WINDOW):
     """(direction, gauge_p, gauge_n, force) of each breakaway: after each reversal of the

@@ -354,4 +354,4 @@ def plant_record(P, state, D, k, u_p, u_n, out):
 def start_mode(P, state, stop):
     """The friction mode of the carriage at rest in ``state`` against end stop ``stop``."""
     x = _as_tuple(state)
-    return mech_mode_at_rest(applied_force(x, P), P, stop)
+    return mech_mode_at_rest(applied_force(x, P), x, P, stop)

@@ -5,7 +5,7 @@ To add a friction law: a module here providing the ``friction`` role's kernels
 and its import below.
 """
 
-from pneumadrive.plant.friction import lugre, stick  # noqa: F401  (registers the plug-ins)
+from pneumadrive.plant.friction import lugre, seal, stick  # noqa: F401  (registers them)
 
 
 def friction_plugin(bench):

@@ -97,7 +97,7 @@ def mech_friction(x, mode, P):
 
 
 @kernel
-def mech_mode_at_rest(f_a, P, stop):
+def mech_mode_at_rest(f_a, x, P, stop):
     """At rest: held against the end stop ``stop`` if f_a pushes into it, else mode 0."""
     if stop != 0 and stop * f_a > 0.0:
         return 2 * stop
@@ -133,7 +133,7 @@ def _at_stop(x, direction, D, P):
         D.stop = 0
         D.mode = -direction if abs(rebound) > P.rest_speed else 0
         return kind, x
-    D.mode = mech_mode_at_rest(applied_force(x, P), P, direction)
+    D.mode = mech_mode_at_rest(applied_force(x, P), x, P, direction)
     D.stop = direction if D.mode != 0 else 0
     return kind, x
 

@@ -80,8 +80,9 @@ def mech_friction(x, mode, P):
 
 
 @kernel
-def mech_mode_at_rest(f_a, P, stop):
-    """The mode of the carriage at rest under f_a [N], against end stop ``stop``."""
+def mech_mode_at_rest(f_a, x, P, stop):
+    """The mode of the carriage at rest in state x under f_a [N], against end stop
+    ``stop`` (this law's band does not depend on the state)."""
     return mode_at_rest(f_a, P.fs_pos, P.fs_neg, stop)
 
 
