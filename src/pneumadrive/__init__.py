@@ -25,8 +25,8 @@ The public API, by step of an experiment:
 - results and figures: :class:`Result`, :class:`Event`, :func:`compute_metrics` with
   :class:`MetricOptions`, :func:`plot_drive`, :func:`plot_experiment`,
   :func:`plot_identification`
-- calibration to recordings of one's own drive: :func:`read_recording` (a drive
-  recording or a friction test), :func:`fit_friction_tests` (seal friction, its static
+- calibration to recordings of one's own drive: :func:`calibrate` (giving a
+  :class:`Calibration`), :func:`read_recording` (a drive recording or a friction test), :func:`fit_friction_tests` (seal friction, its static
   and Coulomb forces growing with the chambers' pressures: :class:`SealFriction`) and
   :func:`leave_one_pressure_out`
 - errors: :class:`ParameterError` (a ``ValueError``), :class:`SimulationError`
@@ -62,6 +62,7 @@ _LAZY = {
     "load_scenario": "experiments.scenario", "run_scenario": "experiments.scenario",
     "sweep": "experiments.campaign",
     "read_recording": "calibration.recording",
+    "calibrate": "calibration.calibrate", "Calibration": "calibration.calibrate",
     **dict.fromkeys(("SealFriction", "fit_friction_tests", "leave_one_pressure_out"),
                     "calibration.friction_tests"),
 }

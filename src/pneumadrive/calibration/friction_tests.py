@@ -48,23 +48,31 @@ SLIDING = 2e-3
 BREAKAWAY_WINDOW = 0.4
 
 
-def motion(t: np.ndarray, y: np.ndarray, half_width: float = WINDOW):
-    """Velocity and acceleration at each sample: the slope and twice the curvature of a
-    quadratic fitted by least squares to the samples within ``half_width`` of it (the
-    nearest five where fewer are that close)."""
+def local_fit(t: np.ndarray, y: np.ndarray, half_width: float = WINDOW, at=None,
+              degree: int = 2):
+    """(value, slope, twice the curvature) at the samples ``at`` (default all): of a
+    polynomial of ``degree`` (2 or 3) fitted by least squares to the samples within
+    ``half_width`` of each (the nearest five where fewer are that close). Irregular
+    samples are taken as they come."""
     n = t.size
-    lo = np.searchsorted(t, t - half_width, side="left")
-    hi = np.searchsorted(t, t + half_width, side="right")
-    v = np.empty(n)
-    a = np.empty(n)
-    for i in range(n):
-        j0, j1 = lo[i], hi[i]
+    at = np.arange(n) if at is None else np.asarray(at, dtype=np.int64)
+    lo = np.searchsorted(t, t[at] - half_width, side="left")
+    hi = np.searchsorted(t, t[at] + half_width, side="right")
+    out = np.empty((3, at.size))
+    for j, i in enumerate(at):
+        j0, j1 = lo[j], hi[j]
         if j1 - j0 < 5:
             j0, j1 = max(0, min(i - 2, n - 5)), min(n, max(i + 3, 5))
         dt = t[j0:j1] - t[i]
-        basis = np.stack((np.ones_like(dt), dt, dt * dt), axis=1)
+        basis = np.stack([dt ** k for k in range(degree + 1)], axis=1)
         coef, *_ = np.linalg.lstsq(basis, y[j0:j1], rcond=None)
-        v[i], a[i] = coef[1], 2.0 * coef[2]
+        out[:, j] = coef[0], coef[1], 2.0 * coef[2]
+    return out[0], out[1], out[2]
+
+
+def motion(t: np.ndarray, y: np.ndarray, half_width: float = WINDOW):
+    """Velocity and acceleration at each sample (:func:`local_fit` of the position)."""
+    _, v, a = local_fit(t, y, half_width)
     return v, a
 
 
@@ -190,6 +198,9 @@ class FrictionFit:
     rms_breakaway: float
     breakaways: list = field(repr=False)
     tests: list = field(repr=False)
+    #: correlations of the estimates, in the order of SEAL_PARAMETERS (within each
+    #: stage; 0 across stages and for parameters not fitted)
+    correlation: np.ndarray = field(repr=False, default=None)
 
     def unpinned(self) -> dict[str, str]:
         """The parameters the data cannot pin, with why."""
@@ -205,7 +216,9 @@ class FrictionFit:
                    "friction.stribeck_constant": m.stribeck_constant}
         for name, value in m.as_dict().items():
             if name.startswith(("static_", "coulomb_")):
-                changes[f"friction.{name}"] = value
+                # a force at zero gauge pressure below 0 is held at 0 (the plug-in keeps
+                # every force at 0 or above anyway; the gains are kept as fitted)
+                changes[f"friction.{name}"] = max(value, 0.0) if "_force_" in name else value
         # a Coulomb force above its static one is held at it, as the plug-in does
         for side in ("pos", "neg"):
             changes[f"friction.coulomb_force_{side}"] = min(
@@ -262,6 +275,15 @@ def fit_friction_tests(recordings, bench) -> FrictionFit:
                if c not in chambers}
     estimates: dict[str, Estimate] = {}
     values: dict[str, float] = {}
+    order = list(SEAL_PARAMETERS)
+    correlation = np.eye(len(order))
+
+    def correlate(names, cov):
+        sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            block = np.where(np.outer(sd, sd) > 0, cov / np.outer(sd, sd), 0.0)
+        idx = [order.index(n) for n in names]
+        correlation[np.ix_(idx, idx)] = block
 
     # stage 1: static forces from the breakaway peaks, a line in the pressures per side
     peaks = [p for t in tests for p in breakaway_peaks(t)]
@@ -282,6 +304,7 @@ def fit_friction_tests(recordings, bench) -> FrictionFit:
         res_static.append(resid)
         dof = max(len(f) - len(coef), 1)
         cov = np.linalg.pinv(basis.T @ basis) * (resid @ resid) / dof
+        correlate(names, cov)
         for name, value, var in zip(names, coef, np.diag(cov)):
             values[name] = float(value)
             estimates[name] = Estimate(float(value), SEAL_PARAMETERS[name],
@@ -320,10 +343,21 @@ def fit_friction_tests(recordings, bench) -> FrictionFit:
     dof = max(v.size - len(free), 1)
     sigma2 = float(fit.fun @ fit.fun) / dof
     cov = np.linalg.pinv(fit.jac.T @ fit.jac) * sigma2
+    correlate(free, cov)
     for name, x, var, s in zip(free, fit.x, np.diag(cov), scale):
         values[name] = float(x * s)
         estimates[name] = Estimate(float(x * s), SEAL_PARAMETERS[name],
                                    float(np.sqrt(max(var, 0.0)) * s))
+    # a parameter nearly collinear with another cannot be told from it by these tests
+    for i, a in enumerate(order):
+        for j, b in enumerate(order):
+            if i < j and abs(correlation[i, j]) > 0.95:
+                for name, other in ((a, b), (b, a)):
+                    e = estimates.get(name)
+                    if e is not None and e.pinned:
+                        estimates[name] = Estimate(e.value, e.unit, e.stderr, pinned=False,
+                                                   why=f"correlated {correlation[i, j]:+.3f} "
+                                                       f"with {other}")
     slowest = float(np.min(np.abs(v)))
     if values["stribeck_constant"] * slowest > 7.0:  # exp(-7) < 1e-3
         e = estimates["stribeck_constant"]
@@ -336,7 +370,22 @@ def fit_friction_tests(recordings, bench) -> FrictionFit:
     return FrictionFit(model=model, estimates={k: estimates[k] for k in SEAL_PARAMETERS},
                        rms_sliding=float(np.sqrt(np.mean(fit.fun ** 2))),
                        rms_breakaway=float(np.sqrt(np.mean(static_resid ** 2))),
-                       breakaways=peaks, tests=tests)
+                       breakaways=peaks, tests=tests, correlation=correlation)
+
+
+def predicted_friction(samples: FrictionSamples, model: SealFriction) -> np.ndarray:
+    """The model's friction force [N] at each sample of a test: sliding, the seal's curve
+    at its velocity and pressures; at rest (slower than :data:`SLIDING`), the force that
+    holds the carriage, which is the applied force up to the band's edge."""
+    out = np.empty(samples.v.size)
+    moving = np.abs(samples.v) > SLIDING
+    out[moving] = model.sliding(samples.v[moving], samples.gauge_p[moving],
+                                samples.gauge_n[moving])
+    rest = ~moving
+    out[rest] = np.clip(samples.friction[rest],
+                        -model.static(-1, samples.gauge_p[rest], samples.gauge_n[rest]),
+                        model.static(1, samples.gauge_p[rest], samples.gauge_n[rest]))
+    return out
 
 
 def median_sliding(samples: FrictionSamples, direction: int, model: SealFriction | None = None):

@@ -166,11 +166,15 @@ def _settings(items: list[str] | None) -> dict[str, str]:
     return out
 
 
-def _load(name: str, settings: dict, allow_poor_fit: bool = False):
+def _load(name: str, settings: dict, allow_poor_fit: bool = False, bench: str | None = None):
+    import dataclasses
+
     from pneumadrive.experiments.campaign.design import parse_spec
     from pneumadrive.experiments.scenario import load_scenario
 
     scn = load_scenario(name)
+    if bench:   # a bench of one's own (a calibrated one) under the scenario
+        scn = dataclasses.replace(scn, bench=_bench(bench))
     if allow_poor_fit:
         scn = scn.replace(**{"identification.allow_poor_fit": True})
     if not settings:
@@ -215,7 +219,8 @@ def _run(args, figures, ahead) -> int:
     from pneumadrive.io.outfolder import OutputFolder
     from pneumadrive.experiments.scenario import run_scenario
 
-    scn = _with_sensors(_load(args.scenario, _settings(args.set), args.allow_poor_fit),
+    scn = _with_sensors(_load(args.scenario, _settings(args.set), args.allow_poor_fit,
+                              args.bench),
                         args.sensors)
     ahead.start(scn.bench)
     if args.seeds < 1:
@@ -286,7 +291,8 @@ def _compare(args, figures) -> int:
 
     settings = _settings(args.set)
     formats = _formats(args.format)
-    loaded = [_load(s, settings, args.allow_poor_fit) for s in args.scenarios]  # all refused before any runs
+    loaded = [_load(s, settings, args.allow_poor_fit, args.bench)
+              for s in args.scenarios]  # all refused before any runs
     names = [s.name for s in loaded]
     twice = sorted({n for n in names if names.count(n) > 1})
     if twice:
@@ -369,7 +375,8 @@ def _cmd_export_fmu(args) -> int:
     except ImportError:
         raise ParameterError(f"export-fmu --fmi {args.fmi}: needs {library} (pip install "
                              "'pneumadrive[fmi]')") from None
-    scn = _with_sensors(_load(args.scenario, _settings(args.set), args.allow_poor_fit),
+    scn = _with_sensors(_load(args.scenario, _settings(args.set), args.allow_poor_fit,
+                              args.bench),
                         args.sensors)
     path = export_fmu(args.kind, scn, args.out, fmi=args.fmi, overwrite=args.overwrite)
     print(f"wrote {path} (FMI {args.fmi}.0 co-simulation, Ts = {scn.sample_time:g} s; it "
@@ -382,10 +389,8 @@ def _cmd_sweep(args) -> int:
 
     params = _settings(args.set)
     scenario = args.scenario
-    if args.allow_poor_fit:
-        from pneumadrive.experiments.scenario import load_scenario
-
-        scenario = load_scenario(scenario).replace(**{"identification.allow_poor_fit": True})
+    if args.allow_poor_fit or args.bench:
+        scenario = _load(scenario, {}, args.allow_poor_fit, args.bench)
     table = sweep(scenario, params, seeds=args.seeds, design=args.design,
                   samples=args.samples, design_seed=args.design_seed, workers=args.workers,
                   scheduler=args.scheduler, out=args.out, resume=args.resume,
@@ -394,6 +399,19 @@ def _cmd_sweep(args) -> int:
     print(f"{len(table)} runs ({ok} ok, {len(table) - ok} failed); wrote {args.out}/runs.csv, "
           "runs.parquet, summary.csv, campaign.json")
     return 0 if ok == len(table) else 1
+
+
+def _cmd_calibrate(args) -> int:
+    from pneumadrive.calibration.calibrate import calibrate
+    from pneumadrive.io.outfolder import OutputFolder
+
+    OutputFolder(args.out, overwrite=args.overwrite)  # the folder checked before fitting
+    cal = calibrate(args.recordings, bench=_bench(args.bench) if args.bench else None,
+                    free=args.free, sensors=args.sensors, validate=args.validate or ())
+    cal.write(args.out, overwrite=args.overwrite)
+    print(f"{cal.summary()}; wrote {Path(args.out) / 'bench.toml'}, "
+          f"{Path(args.out) / 'calibration.json'}")
+    return 0 if cal.converged else 1
 
 
 def _cmd_warmup(args) -> int:
@@ -442,6 +460,8 @@ def _cmd_warmup(args) -> int:
     return 0
 
 
+_BENCH = ("a bench file (TOML; a calibrated bench.toml, say) to run the scenario on, "
+          "instead of its own bench")
 _OVERWRITE = ("replace the --out folder whole if it holds an earlier run (refused without "
               "it; never if it holds other files)")
 
@@ -460,6 +480,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
     sim.set_defaults(func=_cmd_simulate)
     run = sub.add_parser("run", help="run a scenario: time series, metrics.json, figure")
+    run.add_argument("--bench", help=_BENCH)
     run.add_argument("scenario", help="a scenario file, or a built-in name (paper-fig9, paper-fig10)")
     run.add_argument("--out", default="out/run", help="output folder (default out/run)")
     run.add_argument("--sensors", choices=("scenario", "ideal", "bench"), default="scenario",
@@ -478,6 +499,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="run on a control model whose fit has R^2 below 0.96")
     run.set_defaults(func=_cmd_run)
     cmp_ = sub.add_parser("compare", help="run scenarios and print one table with the paper's values")
+    cmp_.add_argument("--bench", help=_BENCH)
     cmp_.add_argument("scenarios", nargs="+", help="scenario files or built-in names")
     cmp_.add_argument("--json", action="store_true", help="print JSON instead of the table")
     cmp_.add_argument("--rows", action="store_true",
@@ -496,6 +518,7 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_.set_defaults(func=_cmd_compare)
     sw = sub.add_parser("sweep", help="a campaign over parameters and noise seeds: runs.csv, "
                         "runs.parquet, summary.csv")
+    sw.add_argument("--bench", help=_BENCH)
     sw.add_argument("scenario", help="a scenario file, or a built-in name")
     sw.add_argument("--set", action="append", metavar="NAME=SPEC",
                     help="a dotted parameter and its values: a value, a list a,b,c, a range "
@@ -522,6 +545,29 @@ def build_parser() -> argparse.ArgumentParser:
     ident.add_argument("--allow-poor-fit", action="store_true",
                      help="run on a control model whose fit has R^2 below 0.96")
     ident.set_defaults(func=_cmd_identify)
+    cal = sub.add_parser(
+        "calibrate", help="fit the bench to recordings of your own drive: bench.toml, "
+        "calibration.json, figures",
+        description="Fit the bench to recordings (CSV or .csv.gz with the header of "
+        "timeseries.csv): drive recordings (t, u_P, u_N, y_meas, p_P_meas, p_N_meas) or "
+        "friction tests (t, y_meas, F_ext_meas, p_P_meas, p_N_meas).",
+        epilog="example: pneumadrive calibrate run1.csv run2.csv --validate run3.csv "
+        "--out mydrive && pneumadrive sweep no-stick-slip --bench mydrive/bench.toml "
+        "--seeds 200 --out mycure")
+    cal.add_argument("recordings", nargs="+", help="the recordings to fit")
+    cal.add_argument("--out", required=True, help="output folder")
+    cal.add_argument("--bench", help="the starting point and everything not fitted (TOML); "
+                     "default: the built-in bench")
+    cal.add_argument("--free", action="append", metavar="NAME[=LO:HI]",
+                     help="a parameter to fit, with optional bounds, units allowed, e.g. "
+                     "\"friction.static_force_pos=50 N:300 N\" (repeat; default: mass, "
+                     "viscous term, static and Coulomb forces, Stribeck constant, dead volumes)")
+    cal.add_argument("--sensors", choices=("bench", "ideal"), default="bench",
+                     help="the chain the recordings went through (default bench)")
+    cal.add_argument("--validate", nargs="+", metavar="RECORDING",
+                     help="held-out recordings: scored with the fitted bench, never fitted")
+    cal.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
+    cal.set_defaults(func=_cmd_calibrate)
     w = sub.add_parser("warmup", help="compile the kernels of the shipped scenarios ahead of "
                        "time (for images and clusters)")
     w.add_argument("scenarios", nargs="*", help="only these scenarios (default: all shipped)")
@@ -536,6 +582,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.set_defaults(func=_cmd_warmup)
     fmu = sub.add_parser("export-fmu", help="a scenario's drive or controller as an FMI 2.0 "
                          "or 3.0 co-simulation FMU (needs the fmi extra)")
+    fmu.add_argument("--bench", help=_BENCH)
     fmu.add_argument("kind", choices=("drive", "controller"))
     fmu.add_argument("scenario", help="a scenario file, or a built-in name")
     fmu.add_argument("--out", required=True, help="the FMU file (NAME.fmu)")

@@ -28,10 +28,10 @@ from pneumadrive.engine.loop.signals import CONTROL_SIGNALS, SIGNALS
 from pneumadrive.params import Bench
 from pneumadrive.plant.drive import pack, plant_plugins
 from pneumadrive.plant.equilibrium import rest_pressures
-from pneumadrive.plant.state import (DISCRETE, EVENT_BUFFER_FULL, EVENT_NAMES, EVENT_NOT_LOCATED,
-                          MAX_EVENTS_PER_STEP,
-                          NON_FINITE, NON_POSITIVE_PRESSURE, NX, OK, PN, PP, STATE, TH_N, TH_P,
-                          TOO_MANY_EVENTS, V, Y)
+from pneumadrive.plant.state import (DISCRETE, EVENT_BUFFER_FULL, EVENT_NAMES,
+                                     EVENT_NOT_LOCATED, MAX_EVENTS_PER_STEP, NON_FINITE,
+                                     NON_POSITIVE_PRESSURE, NX, OK, PN, PP, STATE, TH_N, TH_P,
+                                     TOO_MANY_EVENTS, XN, XN1, XN2, XP, XP1, XP2, V, Y)
 from pneumadrive.spare import Spare
 from pneumadrive.results.result import Event, Result
 from pneumadrive.faults import NO_FAULTS, check_faults, pack_faults, pack_guard
@@ -102,6 +102,8 @@ class InitialState:
     pressure_n: float | None = None  # [Pa] absolute
     temperature_p: float | None = None  # [K]
     temperature_n: float | None = None  # [K]
+    spool_p: float | tuple = 0.0    # [V] spool P's position, at rest; or (x [V], x' [V/s],
+    spool_n: float | tuple = 0.0    # x'' [V/s^2]) (a replay restarted mid-run)
 
 
 def initial_vector(bench: Bench, initial: InitialState, *, position: float = 0.0):
@@ -141,10 +143,23 @@ def initial_vector(bench: Bench, initial: InitialState, *, position: float = 0.0
             raise ParameterError(f"initial.{name} = {t:g} K: outside the allowed range "
                                  "[100, 600] K")
         temps.append(float(t))
+    limit = bench.valve.command_limit
+    spools = []
+    for name in ("spool_p", "spool_n"):
+        s = getattr(initial, name)
+        s = tuple(s) if isinstance(s, (tuple, list)) else (s, 0.0, 0.0)
+        if (len(s) != 3 or any(isinstance(c, bool) or not isinstance(c, (int, float))
+                               or not math.isfinite(c) for c in s)
+                or not -limit * (1 + 1e-9) <= s[0] <= limit * (1 + 1e-9)):
+            raise ParameterError(f"initial.{name} = {getattr(initial, name)!r}: a position "
+                                 f"in the valve's range [{-limit:g}, {limit:g}] V, or (x [V], "
+                                 "x' [V/s], x'' [V/s^2]) with x in it")
+        spools.append(tuple(float(c) for c in s))
     P, T = pack(bench, temps[0], temps[1])
     plant = plant_module(*plant_plugins(bench))
     x0 = np.zeros(NX)
     x0[Y], x0[V], x0[PP], x0[PN] = initial.position, initial.velocity, pressures[0], pressures[1]
+    (x0[XP], x0[XP1], x0[XP2]), (x0[XN], x0[XN1], x0[XN2]) = spools
     x0[TH_P] = x0[TH_N] = 1.0
     stop = 1 if initial.position == half else (-1 if initial.position == -half else 0)
     if initial.velocity != 0.0:
@@ -155,7 +170,8 @@ def initial_vector(bench: Bench, initial: InitialState, *, position: float = 0.0
         stop = 0
     else:
         mode = int(plant.start_mode(P, x0, stop))
-    return x0, DISCRETE.pack(mode=mode, stop=stop, u_in_p=0.0, u_in_n=0.0), P, T, plant
+    return (x0, DISCRETE.pack(mode=mode, stop=stop, u_in_p=spools[0][0], u_in_n=spools[1][0]),
+            P, T, plant)
 
 
 def check_run(bench, sample_time, substeps) -> None:

@@ -21,7 +21,12 @@ from pneumadrive.errors import ParameterError
 #: per-scenario subfolders)
 OWN_FILES = {"timeseries.csv", "timeseries.npz", "timeseries.parquet", "events.csv",
              "metrics.json", "figure.png", "seeds.json", "simulation.png",
-             "control_model.json", "identification.png"}
+             "control_model.json", "identification.png",
+             "bench.toml", "calibration.json", "friction-curve.png"}
+#: the file names a command writes that carry a recording's or scenario's name
+OWN_PATTERNS = ("fit-*.png",)
+#: subfolders whose files are the command's, by pattern (calibrate's predictions)
+OWN_SUBFOLDERS = {"validation": "*.csv"}
 
 
 def write_atomic(path: Path, write) -> Path:
@@ -42,10 +47,16 @@ def _foreign(folder: Path, depth: int = 1) -> list[str]:
     one level down, is its own)."""
     out = []
     for entry in sorted(folder.iterdir()):
-        if entry.is_file() and entry.name in OWN_FILES:
+        if entry.is_file() and (entry.name in OWN_FILES
+                                or any(entry.match(p) for p in OWN_PATTERNS)):
             continue
-        if entry.is_dir() and depth > 0 and not entry.is_symlink() and not _foreign(entry, 0):
-            continue
+        if entry.is_dir() and depth > 0 and not entry.is_symlink():
+            pattern = OWN_SUBFOLDERS.get(entry.name)
+            if pattern is not None and all(f.is_file() and f.match(pattern)
+                                           for f in entry.iterdir()):
+                continue
+            if not _foreign(entry, 0):
+                continue
         out.append(entry.name)
     return out
 
