@@ -425,7 +425,7 @@ def _cmd_warmup(args) -> int:
     from pneumadrive.sensing.sensors import SensorChain
     from pneumadrive.engine.simulate import simulate
 
-    from pneumadrive.jit.codegen import LOADED
+    from pneumadrive.jit.codegen import LOADED, USED
 
     names = builtin_scenarios() if not args.scenarios else args.scenarios
     t0 = time.perf_counter()
@@ -436,7 +436,7 @@ def _cmd_warmup(args) -> int:
         if key in seen and not args.show:
             continue
         seen.add(key)
-        before = set(LOADED)
+        del USED[:]
         # the trajectory up to its last move and a second of the static phase after it
         last = scn.trajectory.moves[-1] if scn.trajectory.moves else None
         short = scn.replace(**{"trajectory.end": min(scn.trajectory.end,
@@ -449,8 +449,8 @@ def _cmd_warmup(args) -> int:
                 run_scenario(short.with_sensors(chain).replace(**{"guard.enabled": "true"}))
         print(f"ready: {name}", file=sys.stderr)
         if args.show:  # the generated modules this scenario runs, to open or break in
-            for module in sorted(set(LOADED) - before) or ["(loaded for an earlier one)"]:
-                print(f"  {module}: {LOADED.get(module, '')}".rstrip(": "))
+            for module in sorted(set(USED)):
+                print(f"  {module}: {LOADED[module]}")
     simulate(load_scenario(names[0]).bench, np.zeros((10, 2)))
     from pneumadrive.engine.ahead import compile_small_kernels
 

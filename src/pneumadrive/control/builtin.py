@@ -13,12 +13,13 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pneumadrive.jit.codegen import fill, load, plugin_imports
+from pneumadrive.jit.codegen import fill, load, plugin_imports, traced
 from pneumadrive.layout import Record, cell, fresh
 from pneumadrive.plugins import PlugIn, get
 from pneumadrive.control.base import MODE_POSITION, Measurement, Reference, pack_model, start_memory, supervisor_record
 
 
+@traced
 @cache
 def control_module(law: PlugIn, supervisor: PlugIn):
     """The compiled controller step (``_step_template.py``) for a position law under a

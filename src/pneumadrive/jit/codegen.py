@@ -64,6 +64,21 @@ _SEEN: set[tuple[str, str]] = set()
 
 #: the generated modules this process loaded, by name: their files (``warmup --show``)
 LOADED: dict[str, Path] = {}
+#: the names of the generated modules asked for, in order (``warmup --show``)
+USED: list[str] = []
+
+
+def traced(build):
+    """``build`` (a cached function returning a generated module) noting in :data:`USED`
+    each module it hands out, cached or not."""
+    import functools
+
+    @functools.wraps(build)
+    def wrapper(*args, **kwargs):
+        module = build(*args, **kwargs)
+        USED.append(module.__name__)
+        return module
+    return wrapper
 
 
 def is_cached(module, function: str) -> bool:

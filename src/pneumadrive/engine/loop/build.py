@@ -12,7 +12,7 @@ from __future__ import annotations
 from functools import cache
 from pathlib import Path
 
-from pneumadrive.jit.codegen import fill, load, plugin_imports
+from pneumadrive.jit.codegen import fill, load, plugin_imports, traced
 from pneumadrive.control.builtin import control_module
 from pneumadrive.plant.events import compiled_source
 from pneumadrive.plant.state import STATE
@@ -55,6 +55,7 @@ def state_helpers() -> list[str]:
     return lines
 
 
+@traced
 @cache
 def plant_module(friction: PlugIn, flow: PlugIn, chamber: PlugIn):
     """The compiled plant (integrator, events, open loop, generic path) for these plug-ins."""
@@ -67,6 +68,7 @@ def plant_module(friction: PlugIn, flow: PlugIn, chamber: PlugIn):
     return load("plant", text, [friction, flow, chamber])
 
 
+@traced
 @cache
 def loop_module(friction: PlugIn, flow: PlugIn, chamber: PlugIn, law: PlugIn,
                 supervisor: PlugIn, hooks: bool = False):
