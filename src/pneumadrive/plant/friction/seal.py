@@ -23,15 +23,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar
 
-import numpy as np
-
 from pneumadrive.jit.dispatcher import kernel
 from pneumadrive.layout import Slot
 from pneumadrive.params import _q, _Section
-from pneumadrive.plant.friction.stick import mode_at_rest, resting_friction, sliding_friction
-from pneumadrive.plant.mechanics import applied_force, end_stop_margin, impact, with_motion
-from pneumadrive.plant.state import (EV_BREAKAWAY_NEG, EV_BREAKAWAY_POS, EV_REVERSAL, EV_STICK,
-                                     PN, PP, V, Y)
+from pneumadrive.plant.friction.stick import (band_event, band_transition, mode_at_rest,
+                                             resting_friction, sliding_friction)
+from pneumadrive.plant.mechanics import applied_force
+from pneumadrive.plant.state import PN, PP, V
 from pneumadrive.plugins import ROLES, PlugIn, register
 
 
@@ -104,50 +102,18 @@ def mech_mode_at_rest(f_a, x, P, stop):
 
 @kernel
 def mech_event(which, x, mode, stop, P):
-    """Event function ``which`` (0 or 1) of the current mode, as the stick law's, with
-    the band of x's pressures: a sign change to < 0 is the event."""
-    if mode != 0:
-        if which == 0:
-            return mode * x[V]
-        return end_stop_margin(x, mode, P)
+    """Event function ``which`` of the current mode: the stick law's, with the band of
+    x's pressures (a sign change to < 0 is the event)."""
     fs_pos, fs_neg, _, _ = band(x, P)
-    f_a = applied_force(x, P)
-    if which == 0:
-        return fs_pos - f_a if stop != 1 else np.inf
-    return f_a + fs_neg if stop != -1 else np.inf
+    return band_event(which, x, mode, stop, P, fs_pos, fs_neg)
 
 
 @kernel
 def mech_transition(which, x, D, P):
-    """Apply the event ``which`` of the current mode (the stick law's transitions, with
-    the band of x's pressures): (its kind, the state after it); D updated in place."""
-    mode = D.mode
-    stop = D.stop
-    if mode == 0:
-        D.stop = 0
-        if which == 0:
-            D.mode = 1
-            return EV_BREAKAWAY_POS, x
-        D.mode = -1
-        return EV_BREAKAWAY_NEG, x
-    if which == 0:
-        x = with_motion(x, x[Y], 0.0)
-        new = mech_mode_at_rest(applied_force(x, P), x, P, stop)
-        D.mode = new
-        if new == 0:
-            return EV_STICK, x
-        if new != mode:
-            return EV_REVERSAL, x
-        return (EV_BREAKAWAY_POS if new > 0 else EV_BREAKAWAY_NEG), x
-    kind, rebound, x = impact(x, mode, P)
-    if rebound != 0.0:
-        D.mode = -mode
-        D.stop = 0
-        return kind, x
-    new = mech_mode_at_rest(applied_force(x, P), x, P, mode)
-    D.mode = new
-    D.stop = mode if new == 0 else 0
-    return kind, x
+    """Apply the event ``which`` of the current mode: the stick law's transitions, with
+    the band of x's pressures (a stop and an impact leave them as they are)."""
+    fs_pos, fs_neg, _, _ = band(x, P)
+    return band_transition(which, x, D, P, fs_pos, fs_neg)
 
 
 _SLOTS = {"ks_pos_p": "static_gain_pos_p", "ks_pos_n": "static_gain_pos_n",

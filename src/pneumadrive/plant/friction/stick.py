@@ -87,8 +87,9 @@ def mech_mode_at_rest(f_a, x, P, stop):
 
 
 @kernel
-def mech_event(which, x, mode, stop, P):
-    """Event function ``which`` (0 or 1) of the current mode; an event is a sign change to < 0.
+def band_event(which, x, mode, stop, P, fs_pos, fs_neg):
+    """Event function ``which`` (0 or 1) of the current mode for the band [-fs_neg,
+    fs_pos]; an event is a sign change to < 0.
 
     Sliding in direction s: 0 is s v (the motion stops), 1 is l/2 - s y (an end stop is
     reached). Stuck: 0 is F_s+ - F_a, 1 is F_a + F_s- (the stiction band is left); an end
@@ -100,16 +101,16 @@ def mech_event(which, x, mode, stop, P):
         return end_stop_margin(x, mode, P)
     f_a = applied_force(x, P)
     if which == 0:
-        return P.fs_pos - f_a if stop != 1 else np.inf
-    return f_a + P.fs_neg if stop != -1 else np.inf
+        return fs_pos - f_a if stop != 1 else np.inf
+    return f_a + fs_neg if stop != -1 else np.inf
 
 
 @kernel
-def mech_transition(which, x, D, P):
-    """Apply the event ``which`` of the current mode: (its kind, the state after it).
-
-    ``D`` (the discrete state: friction mode, end-stop contact) is updated in place.
-    """
+def band_transition(which, x, D, P, fs_pos, fs_neg):
+    """Apply the event ``which`` of the current mode, for the band [-fs_neg, fs_pos]:
+    (its kind, the state after it). ``D`` (the discrete state: friction mode, end-stop
+    contact) is updated in place. A stop and an impact leave the pressures as they are,
+    so the band holds after them too."""
     mode = D.mode
     stop = D.stop
     if mode == 0:
@@ -121,7 +122,7 @@ def mech_transition(which, x, D, P):
         return EV_BREAKAWAY_NEG, x
     if which == 0:
         x = with_motion(x, x[Y], 0.0)
-        new = mode_at_rest(applied_force(x, P), P.fs_pos, P.fs_neg, stop)
+        new = mode_at_rest(applied_force(x, P), fs_pos, fs_neg, stop)
         D.mode = new
         if new == 0:
             return EV_STICK, x
@@ -134,11 +135,25 @@ def mech_transition(which, x, D, P):
         D.mode = -mode
         D.stop = 0
         return kind, x
-    new = mode_at_rest(applied_force(x, P), P.fs_pos, P.fs_neg, mode)
+    new = mode_at_rest(applied_force(x, P), fs_pos, fs_neg, mode)
     D.mode = new
     # resting against the stop, or already pushed away from it (e.g. by the air cushion)
     D.stop = mode if new == 0 else 0
     return kind, x
+
+
+@kernel
+def mech_event(which, x, mode, stop, P):
+    """Event function ``which`` of the current mode (:func:`band_event`, this law's
+    constant band)."""
+    return band_event(which, x, mode, stop, P, P.fs_pos, P.fs_neg)
+
+
+@kernel
+def mech_transition(which, x, D, P):
+    """Apply the event ``which`` of the current mode (:func:`band_transition`, this
+    law's constant band): (its kind, the state after it)."""
+    return band_transition(which, x, D, P, P.fs_pos, P.fs_neg)
 
 
 def _pack(bench) -> dict:
