@@ -35,16 +35,25 @@ def _has_python_entry(cres) -> bool:
 
 def test_a_kernel_called_by_a_kernel_compiles_its_twin_without_the_python_wrapper():
     assert isinstance(_inner, Kernel) and isinstance(_outer, Kernel)
-    assert _outer(3.0) == 6.0
-    assert _inner.signatures == []          # Python has not called it: only its twin ran
-    (twin,) = _inner.callee.overloads.values()
+    # the same two kernels without a disk cache, so that this process compiles them
+    # (from a warm cache the caller is loaded whole and no twin is compiled)
+    inner = _uncached(_inner.py_func)
+
+    def outer_fn(x):
+        return inner(x, 2.0) - 1.0
+
+    outer = _uncached(outer_fn)
+    assert outer(3.0) == 6.0
+    assert inner.signatures == []           # Python has not called it: only its twin ran
+    (twin,) = inner.callee.overloads.values()
     assert not _has_python_entry(twin)
-    (outer,) = _outer.overloads.values()
-    assert _has_python_entry(outer)
+    (compiled,) = outer.overloads.values()
+    assert _has_python_entry(compiled)
     # called from Python, it compiles its own entry point, and computes the same
-    assert _inner(3.0, 2.0) == 7.0
-    (own,) = _inner.overloads.values()
+    assert inner(3.0, 2.0) == 7.0
+    (own,) = inner.overloads.values()
     assert _has_python_entry(own)
+    assert _outer(3.0) == 6.0 and _inner(3.0, 2.0) == 7.0   # the cached ones agree
 
 
 # the two kernels above, as a module of their own for other processes
