@@ -74,7 +74,7 @@ def test_a_window_restarted_from_the_true_state_replays_the_run(truth):
     # the true velocity at each start, where the estimate may miss it
     rp.restart = [q._replace(v=float(r["v"][i])) for q, i in zip(rp.restart, rp.starts)]
     out = D.predict(rp, bench, ideal, substeps=scn.substeps)
-    window = rp.compared["y_meas"][1]
+    window = rp.window_of
     worst = {name: np.array([np.max(np.abs(out[name] - r[true])[window == w])
                              for w in range(rp.starts.size)])
              for name, true in (("y_meas", "y"), ("p_P_meas", "p_P"), ("p_N_meas", "p_N"))}

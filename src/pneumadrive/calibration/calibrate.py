@@ -32,8 +32,6 @@ from pneumadrive.calibration import friction_tests as _friction
 from pneumadrive.calibration.recording import COLUMNS, Recording, read_recording
 from pneumadrive.errors import ParameterError
 
-#: the window of multiple shooting in a drive fit [s]
-SHORT_WINDOW = 0.1
 
 
 @dataclass
@@ -175,7 +173,7 @@ def _calibrate_drive(recs, held_out, bench, free, chain, progress, figures) -> C
     shooting = [p for p in params if p.name not in _drive.BALANCE]
     quiet = _drive._quiet(chain)
     for rec in recs + held_out:       # every recording checked before the first fit
-        _drive.prepare(rec, bench, quiet, window=SHORT_WINDOW)
+        _drive.prepare(rec, bench, quiet, window=_drive.WINDOW)
     estimates, converged, messages = {}, True, []
     names = [p.name for p in params]
     matrix = np.eye(len(names))
@@ -206,27 +204,27 @@ def _calibrate_drive(recs, held_out, bench, free, chain, progress, figures) -> C
         tick, close = _progress(progress)
         try:
             fit = _drive.fit_drive(recs, current, free=shooting, sensors=chain,
-                                   window=SHORT_WINDOW, progress=tick)
+                                   window=_drive.WINDOW, progress=tick)
         finally:
             close()
         current = fit.bench
         for name, e in fit.estimates.items():
             estimates[name] = {**e, "method": f"multiple shooting over windows of "
-                                              f"{SHORT_WINDOW:g} s"}
+                                              f"{_drive.WINDOW:g} s"}
         converged = fit.converged
         messages.append(f"multiple shooting: {fit.message}")
         idx = [names.index(p.name) for p in shooting]
         matrix[np.ix_(idx, idx)] = fit.correlation
     estimates = {name: estimates[name] for name in names}
     # the residuals and the cost at the final bench (the last mass included)
-    replays = [_drive.prepare(x, current, quiet, window=SHORT_WINDOW) for x in recs]
+    replays = [_drive.prepare(x, current, quiet, window=_drive.WINDOW) for x in recs]
     r, raw = _drive._residuals(replays, current, quiet, 2)
     cost = 0.5 * _drive._robust_cost(r)
     records = {name: {"role": "fitted", **_stats(s)}
                for name, s in _drive._summary(replays, raw).items()}
     predictions = {}
     for rec in held_out:
-        rp = _drive.prepare(rec, current, quiet, window=SHORT_WINDOW)
+        rp = _drive.prepare(rec, current, quiet, window=_drive.WINDOW)
         out = _drive.predict(rp, current, quiet)
         predictions[rec.name] = (rec.t, out)
         records[rec.name] = {"role": "validated", **_stats(
@@ -295,7 +293,7 @@ def _drive_figures(recs, bench, chain):
     out = []
     quiet = _drive._quiet(chain)
     for rec in recs:
-        rp = _drive.prepare(rec, bench, quiet, window=SHORT_WINDOW)
+        rp = _drive.prepare(rec, bench, quiet, window=_drive.WINDOW)
         pred = _drive.predict(rp, bench, quiet)
         fig = Figure(figsize=(11, 7.5))
         axes = fig.subplots(3, 2, sharex=True)
@@ -312,7 +310,7 @@ def _drive_figures(recs, bench, chain):
         axes[-1, 0].set_xlabel("t [s]")
         axes[-1, 1].set_xlabel("t [s]")
         fig.suptitle(f"{rec.name}: recorded and simulated readings (windows of "
-                     f"{SHORT_WINDOW:g} s from the measured state)")
+                     f"{_drive.WINDOW:g} s from the measured state)")
         fig.subplots_adjust(left=0.08, right=0.98, top=0.93, bottom=0.07, hspace=0.15,
                             wspace=0.25)
         out.append((f"fit-{rec.name}.png", fig))

@@ -1,22 +1,21 @@
 """Drive recordings replayed into the model, by multiple shooting, and the bench fitted to
-them.
+them (the mechanics by the drive's own force balance, :func:`friction_from_force_balance`).
 
 A replay of a whole recording drifts away from it for the smallest parameter error (the
 position integrates the force, and a sticking carriage turns a force error into a
-different breakaway time), so the recording is cut into windows (0.5 s by default), and
-each window is simulated from the state measured at its start: the position and the
-chamber pressures read at that instant (the sensors' bows taken out), the velocity from a
-local fit of the position, the spools at rest at the command then held, the temperatures
-at the supply's. Inside a window the recorded commands are replayed (held from sample to
-sample, on a uniform grid at the recording's median step), and the simulated readings
-(through the bench's measurement chain without its noise, or ideal sensors) are compared
-with the recorded ones at the recorded instants.
+different breakaway time), so the recording is cut into windows (:data:`WINDOW`), and
+each window is simulated from the state measured at its start (:class:`Restart`: the
+position, velocity and pressures from local fits of the readings, the sensors' bows and
+the pressure sensors' play taken out; the spools from the command history; the chambers'
+temperatures from their pressures). Inside a window the recorded commands are replayed
+(held from sample to sample, on a uniform grid at the recording's median step), and the
+simulated readings (through the bench's measurement chain without its noise, or ideal
+sensors) are compared with the recorded ones at the recorded instants.
 
-The residuals are weighted by each channel's noise (the chain's precision and A/D step):
-the fit is a maximum-likelihood one for the chain's noise, and its covariance the inverse
-of the weighted Gauss-Newton matrix scaled by the residual variance. The parameters are
-fitted in the logarithm where they are positive (scale-free steps and intervals),
-linearly where they may be zero.
+The residuals are weighted by each channel's noise (the chain's precision and A/D step)
+and fitted with a soft-L1 loss; the covariance is the cluster-robust sandwich over the
+windows. The parameters are fitted in the logarithm where they are positive (scale-free
+steps and intervals), linearly where they may be zero (docs/MODEL.md section 12).
 """
 
 from __future__ import annotations
@@ -32,8 +31,8 @@ from pneumadrive.calibration.recording import Recording, check_commands
 from pneumadrive.errors import ParameterError, SimulationError
 from pneumadrive.jit.dispatcher import kernel
 
-#: the window of multiple shooting [s]
-WINDOW = 0.5
+#: the window of multiple shooting [s]: short, where a replay drifts least
+WINDOW = 0.1
 #: a velocity estimate below this [m/s] starts a window at rest
 REST = 5e-4
 #: the signals of a drive recording that are fitted
@@ -205,12 +204,11 @@ class DriveReplay:
     commands: np.ndarray            # (n, 2) on the grid, held
     starts: np.ndarray              # the windows' first grid index
     lengths: np.ndarray             # their lengths [samples]
-    compared: dict = field(repr=False)   # name -> (recorded indices, window of each)
-    restart: list = field(repr=False)    # per window: its Restart
+    window_of: np.ndarray = field(repr=False)   # the window of each recorded sample
+    restart: list = field(repr=False)           # per window: its Restart
 
-    @property
-    def signals(self) -> tuple[str, ...]:
-        return tuple(self.compared)
+    #: the readings compared
+    signals = FITTED
 
 
 def prepare(recording: Recording, bench, chain, *, window: float = WINDOW) -> DriveReplay:
@@ -286,8 +284,7 @@ def prepare(recording: Recording, bench, chain, *, window: float = WINDOW) -> Dr
                for w in range(starts.size)]
     window_of = np.clip(np.searchsorted(grid[starts], t + 1e-9 * ts, side="right") - 1,
                         0, starts.size - 1)
-    compared = {name: (np.arange(t.size), window_of) for name in FITTED}
-    return DriveReplay(recording, ts, commands, starts, lengths, compared, restart)
+    return DriveReplay(recording, ts, commands, starts, lengths, window_of, restart)
 
 
 def predict(replay: DriveReplay, bench, chain, *, substeps: int = 2) -> dict[str, np.ndarray]:
@@ -300,7 +297,7 @@ def predict(replay: DriveReplay, bench, chain, *, substeps: int = 2) -> dict[str
     ts = replay.sample_time
     t0 = t[0]
     out = {name: np.empty(t.size) for name in replay.signals}
-    window_of = replay.compared[replay.signals[0]][1]
+    window_of = replay.window_of
     spools = spools_at(bench, replay.commands, replay.starts, ts, substeps)
     for w, (i0, n) in enumerate(zip(replay.starts, replay.lengths)):
         s = replay.restart[w]
@@ -439,28 +436,6 @@ def _robust_cost(r: np.ndarray) -> float:
     return float(9.0 * np.sum(np.sqrt(1.0 + z) - 1.0))
 
 
-def _scan(cost, lower, upper, points: int = 21, rounds: int = 2) -> np.ndarray:
-    """The minimum of a rough cost of one parameter over [lower, upper]: a grid, then a
-    finer grid around its best point (twice), then the vertex of the parabola through
-    the best point and its neighbours (where it falls between them)."""
-    lo, hi = float(lower[0]), float(upper[0])
-    best = None
-    for _ in range(rounds + 1):
-        grid = np.linspace(lo, hi, points)
-        values = np.array([cost(np.array([g])) for g in grid])
-        k = int(np.argmin(values))
-        best = grid[k]
-        step = grid[1] - grid[0]
-        if 0 < k < points - 1:
-            a, b, c = values[k - 1], values[k], values[k + 1]
-            curvature = a - 2 * b + c
-            if curvature > 0:
-                best = grid[k] + 0.5 * step * (a - c) / curvature
-        lo, hi = max(float(lower[0]), grid[k] - step), min(float(upper[0]), grid[k] + step)
-        points = 11
-    return np.array([best])
-
-
 def fit_drive(recordings, bench, *, free=None, sensors=None, window: float = WINDOW,
               substeps: int = 2, max_evaluations: int = 400, progress=None) -> DriveFit:
     """Fit ``free`` parameters of ``bench`` (dotted names or ``NAME=LO:HI`` strings, or
@@ -501,16 +476,8 @@ def fit_drive(recordings, bench, *, free=None, sensors=None, window: float = WIN
             progress(evaluations[0], 0.5 * float(r @ r))
         return r
 
-    if len(params) == 1:   # a rough one-dimensional cost (slips): a search, then polish
-        x = _scan(lambda x: _robust_cost(residual(x)), lower, upper)
-        fit = least_squares(residual, x, bounds=(lower, upper), x_scale="jac",
-                            diff_step=1e-3, loss="soft_l1", f_scale=3.0, max_nfev=1)
-        fit.x, fit.success, fit.status = x, True, 1
-        fit.message = "grid search over the bounds, refined twice"
-    else:
-        fit = least_squares(residual, to_x(start), bounds=(lower, upper), x_scale="jac",
-                            diff_step=1e-3, loss="soft_l1", f_scale=3.0,
-                            max_nfev=max_evaluations)
+    fit = least_squares(residual, to_x(start), bounds=(lower, upper), x_scale="jac",
+                        diff_step=1e-3, loss="soft_l1", f_scale=3.0, max_nfev=max_evaluations)
     values = to_values(fit.x)
     fitted = bench_with(bench, params, values)
     r, raw = _residuals(replays, fitted, chain, substeps)
@@ -518,7 +485,7 @@ def fit_drive(recordings, bench, *, free=None, sensors=None, window: float = WIN
     # windows (a window's residuals are correlated in time: a restart error or a slip
     # moves all of them), so the intervals do not pretend every sample is independent
     jac = fit.jac
-    groups = np.concatenate([np.tile(rp.compared[rp.signals[0]][1], len(rp.signals))
+    groups = np.concatenate([np.tile(rp.window_of, len(rp.signals))
                              + 1_000_000 * i for i, rp in enumerate(replays)])
     norms = np.linalg.norm(jac, axis=0)
     blind = norms <= 1e-9 * max(float(norms.max()), 1e-300)
