@@ -273,3 +273,95 @@ def test_warmup_show_names_each_generated_module_by_its_plugins(capsys):
         "pneumadrive_loop_stick_iso6358_polytropic_linearising_paper_")]
     assert len(loop) == 1 and modules[loop[0]].is_file()
     assert "def run_closed_loop" in modules[loop[0]].read_text()
+
+
+def test_every_error_line_has_one_prefix(capsys):
+    assert main(["run", "--seeds", "x", "paper-fig10"]) == 2
+    assert main(["sweep"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 2
+    for line in err:
+        assert line.startswith("pneumadrive: error: ") and line.count("pneumadrive:") == 1
+    assert "run: argument --seeds" in err[0] and "(see pneumadrive run --help)" in err[0]
+
+
+def test_version(capsys):
+    from pneumadrive._version import __version__
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.strip() == f"pneumadrive {__version__}"
+
+
+def test_scenarios_lists_every_builtin_with_its_title(capsys):
+    from pneumadrive.experiments.scenario import builtin_scenarios, load_scenario
+
+    assert main(["scenarios"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in lines] == builtin_scenarios()
+    for line in lines:
+        name, title = line.split(maxsplit=1)
+        assert title == load_scenario(name).title
+        assert title.count("(") == title.count(")")  # no title cut short
+
+
+def test_scenarios_show_is_a_template_that_runs(tmp_path, capsys, monkeypatch):
+    """The issue's own words: scenarios show paper-fig10 > mine.toml && run mine.toml."""
+    import json
+
+    assert main(["scenarios", "show", "paper-fig10"]) == 0
+    text = capsys.readouterr().out
+    assert text.lstrip().startswith("#")  # commented, to start from
+    monkeypatch.chdir(tmp_path)
+    Path("mine.toml").write_text(text, encoding="utf-8")
+    assert main(["run", "mine.toml", "--out", "out"]) == 0
+    metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
+    assert metrics["max_dynamic_error_measured_m"] > 0
+    capsys.readouterr()
+    for argv, fragment in ((["scenarios", "show"], "which scenario"),
+                           (["scenarios", "show", "nope"], "not a built-in scenario"),
+                           (["scenarios", "paper-fig10"], "choose from 'show'"),
+                           (["scenarios", "list"], "invalid choice")):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and fragment in err, (argv, err)
+
+
+@pytest.mark.parametrize("command", sorted(
+    __import__("pneumadrive.cli.commands", fromlist=["EXAMPLES"]).EXAMPLES))
+def test_every_command_help_ends_with_examples_that_parse(command, capsys):
+    """Each subcommand's --help shows examples, and each example parses as written."""
+    import shlex
+
+    from pneumadrive.cli.commands import EXAMPLES, build_parser
+
+    with pytest.raises(SystemExit):
+        main([command, "--help"])
+    out = capsys.readouterr().out
+    assert "examples:" in out
+    parser = build_parser()
+    for example in EXAMPLES[command]:
+        assert example in out
+        for part in example.split("&&"):
+            argv = shlex.split(part.split(">")[0])
+            assert argv[0] == "pneumadrive"
+            parser.parse_args(argv[1:])  # raises on an option that does not exist
+
+
+def test_identify_gives_what_model_takes():
+    import pneumadrive as pn
+
+    bench = pn.default_bench()
+    identified = pn.identify(bench)
+    law = pn.FeedbackLinearising(bench, identified)
+    assert law.model is identified[0]
+    with pytest.raises(TypeError, match="^model: expected a ControlModel"):
+        pn.FeedbackLinearising(bench, "model.json")
+
+
+def test_compute_metrics_names_a_wrong_argument():
+    import pneumadrive as pn
+
+    with pytest.raises(TypeError, match="^result: expected a pneumadrive Result, got Trajectory"):
+        pn.compute_metrics(pn.load_scenario("paper-fig10").trajectory)

@@ -20,7 +20,39 @@ from pneumadrive.results.report import (comparison_table, num, paper_values, row
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, no usage block
-        raise ParameterError(f"{self.prog}: {message} (see --help)")
+        command = self.prog.removeprefix("pneumadrive").strip()
+        where = f"{command}: " if command else ""
+        raise ParameterError(f"{where}{message} (see {self.prog} --help)")
+
+
+#: each subcommand's examples, printed at the end of its --help
+EXAMPLES = {
+    "simulate": ["pneumadrive simulate --duration 4 --amplitude 0.5 --out out/open-loop"],
+    "run": ["pneumadrive run paper-fig10 --out out/fig10",
+            "pneumadrive run paper-fig9 --sensors ideal --set load.mass=\"20 kg\" --out out/heavy",
+            "pneumadrive scenarios show paper-fig10 > mine.toml && pneumadrive run mine.toml "
+            "--out out/mine"],
+    "compare": ["pneumadrive compare paper-fig9 paper-fig10 --sensors both",
+                "pneumadrive compare pid sliding backstepping --rows --json"],
+    "sweep": ["pneumadrive sweep paper-fig10 --seeds 200 --out out/fig10-seeds",
+              "pneumadrive sweep paper-fig10 --set load.mass=10:20:5 --seeds 20 --out out/mass"],
+    "identify": ["pneumadrive identify --out out/identify",
+                 "pneumadrive identify --map my-flow-map.csv --out out/my-valve"],
+    "calibrate": ["pneumadrive calibrate run1.csv run2.csv --validate run3.csv --out mydrive",
+                  "pneumadrive sweep no-stick-slip --bench mydrive/bench.toml --seeds 200 "
+                  "--out mycure"],
+    "warmup": ["pneumadrive warmup", "pneumadrive warmup paper-fig10 --show"],
+    "export-fmu": ["pneumadrive export-fmu drive paper-fig10 --out drive.fmu",
+                   "pneumadrive export-fmu controller paper-fig10 --fmi 3 --out controller.fmu"],
+    "bench": ["pneumadrive bench > mybench.toml",
+              "pneumadrive run paper-fig10 --bench mybench.toml --out out/mybench"],
+    "scenarios": ["pneumadrive scenarios",
+                  "pneumadrive scenarios show paper-fig10 > mine.toml"],
+}
+
+
+def _epilog(command: str) -> str:
+    return "examples:\n" + "\n".join(f"  {line}" for line in EXAMPLES[command])
 
 
 def _bench(path: str | None):
@@ -366,6 +398,28 @@ def _cmd_bench(args) -> int:
     return 0
 
 
+def _cmd_scenarios(args) -> int:
+    from importlib import resources
+
+    from pneumadrive.experiments.scenario import builtin_scenarios, load_scenario
+
+    names = builtin_scenarios()
+    if args.action is None:
+        width = max(map(len, names))
+        for name in names:
+            print(f"{name:<{width}}  {load_scenario(name).title}")
+        return 0
+    if args.name is None:
+        raise ParameterError("scenarios show: which scenario? (one of "
+                             f"{', '.join(names)})")
+    if args.name not in names:
+        raise ParameterError(f"scenarios show {args.name}: not a built-in scenario (one of "
+                             f"{', '.join(names)})")
+    ref = resources.files("pneumadrive") / "data" / "scenarios" / f"{args.name}.toml"
+    sys.stdout.write(ref.read_text(encoding="utf-8"))
+    return 0
+
+
 def _cmd_export_fmu(args) -> int:
     from pneumadrive.fmi import export_fmu
 
@@ -469,7 +523,20 @@ _OVERWRITE = ("replace the --out folder whole if it holds an earlier run (refuse
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="pneumadrive", description="Electropneumatic servo drive with true "
                      "stick-slip: simulation, control and the paper's experiments.")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    from pneumadrive._version import __version__
+
+    parser.add_argument("--version", action="version", version=f"pneumadrive {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser,
+                                metavar="COMMAND")
+    parser.epilog = ("examples:\n  pneumadrive scenarios\n  pneumadrive run paper-fig10 "
+                     "--out out/fig10\n  pneumadrive COMMAND --help  (each command's options "
+                     "and examples)")
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    scn = sub.add_parser("scenarios", help="list the built-in scenarios, or print one as a "
+                         "commented TOML file to start from")
+    scn.add_argument("action", nargs="?", choices=("show",), help="show: print one scenario")
+    scn.add_argument("name", nargs="?", help="the scenario to show")
+    scn.set_defaults(func=_cmd_scenarios)
     sim = sub.add_parser("simulate", help="open-loop simulation of the bench: CSV and figure")
     sim.add_argument("--bench", help="bench parameter file (TOML); default: the built-in bench")
     sim.add_argument("--out", default="out/simulate", help="output folder (default out/simulate)")
@@ -481,7 +548,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.set_defaults(func=_cmd_simulate)
     run = sub.add_parser("run", help="run a scenario: time series, metrics.json, figure")
     run.add_argument("--bench", help=_BENCH)
-    run.add_argument("scenario", help="a scenario file, or a built-in name (paper-fig9, paper-fig10)")
+    run.add_argument("scenario", help="a scenario file, or a built-in name (pneumadrive "
+                     "scenarios lists them)")
     run.add_argument("--out", default="out/run", help="output folder (default out/run)")
     run.add_argument("--sensors", choices=("scenario", "ideal", "bench"), default="scenario",
                      help="measurement chain: the scenario's (default), ideal, or the bench's")
@@ -551,9 +619,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Fit the bench to recordings (CSV or .csv.gz with the header of "
         "timeseries.csv): drive recordings (t, u_P, u_N, y_meas, p_P_meas, p_N_meas) or "
         "friction tests (t, y_meas, F_ext_meas, p_P_meas, p_N_meas).",
-        epilog="example: pneumadrive calibrate run1.csv run2.csv --validate run3.csv "
-        "--out mydrive && pneumadrive sweep no-stick-slip --bench mydrive/bench.toml "
-        "--seeds 200 --out mycure")
+)
     cal.add_argument("recordings", nargs="+", help="the recordings to fit")
     cal.add_argument("--out", required=True, help="output folder")
     cal.add_argument("--bench", help="the starting point and everything not fitted (TOML); "
@@ -601,6 +667,9 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--bench", help="bench file to validate and normalise; default: built-in")
     b.add_argument("--out", help="write to this file instead of printing")
     b.set_defaults(func=_cmd_bench)
+    for name, command in sub.choices.items():
+        command.formatter_class = argparse.RawDescriptionHelpFormatter
+        command.epilog = _epilog(name)
     return parser
 
 

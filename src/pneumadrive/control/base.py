@@ -119,8 +119,12 @@ def start_memory(plugin, mode: int, p_p_d: float = 0.0, p_n_d: float = 0.0) -> n
 def pack_model(bench: Bench, model: ControlModel) -> np.void:
     """The controller's knowledge of the bench: geometry, mass, air, and the flow model.
 
-    Friction is neglected and T_P = T_N = T_S (Section 2.2 of the paper).
+    Friction is neglected and T_P = T_N = T_S (Section 2.2 of the paper). ``model`` is a
+    ControlModel or what :func:`pneumadrive.identify` returns.
     """
+    from pneumadrive.control.model import as_control_model
+
+    model = as_control_model(model)
     c = bench.cylinder
     return MODEL.pack(
         krt=bench.air.polytropic_index * bench.air.gas_constant * bench.supply.supply_temperature,

@@ -57,8 +57,10 @@ class BuiltinController:
                  supervisor: PlugIn | None = None, constants: np.void | None = None,
                  mode: int = MODE_POSITION, p_p_d: float = 0.0, p_n_d: float = 0.0,
                  sample_time: float | None = None):
+        from pneumadrive.control.model import as_control_model
+
         self.bench = bench
-        self.model = model
+        self.model = model = as_control_model(model)
         self._law = law
         self._supervisor = supervisor or get("supervisor", "none")
         self._M = pack_model(bench, model)

@@ -176,6 +176,18 @@ def fit_control_model(data: CharacteristicData, *, p_low: float, p_high: float,
                         p_high=p_high, r2=r2, u_limit=u_limit)
 
 
+def as_control_model(model, *, name: str = "model") -> "ControlModel":
+    """``model`` as a :class:`ControlModel`: one, or what :func:`identify` returns.
+
+    Raises a TypeError naming ``name`` for anything else."""
+    if isinstance(model, tuple) and len(model) == 2 and isinstance(model[0], ControlModel):
+        return model[0]  # (model, data), as identify() returns them
+    if not isinstance(model, ControlModel):
+        raise TypeError(f"{name}: expected a ControlModel (or what pneumadrive.identify() "
+                        f"returns), got {type(model).__name__}")
+    return model
+
+
 #: the least R^2 of a fit of the control model (the paper's Fig. 5 fits reach 0.96)
 MIN_R2 = 0.96
 

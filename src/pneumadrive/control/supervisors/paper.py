@@ -118,8 +118,10 @@ class SwitchingSupervisor(BuiltinController):
         if bench is None or model is None:
             raise ParameterError("bench, model: needed to supervise a controller that is not "
                                  "built in (the pressure law uses the control model)")
+        from pneumadrive.control.model import as_control_model
+
         self._python = position
-        self.bench, self.model = bench, model
+        self.bench, self.model = bench, as_control_model(model)
         self._supervisor = self.plugin
         self._decide = self.plugin.kernel("supervisor_decide")
         self._M = pack_model(bench, model)
