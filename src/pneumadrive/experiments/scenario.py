@@ -322,8 +322,13 @@ class Scenario:
         return dataclasses.replace(self, sensors=sensors)
 
     def replace(self, **changes) -> "Scenario":
-        """A copy with dotted parameters changed, values with or without units (None
-        restores a table key's default; a bench section may drop its ``bench.``)::
+        """A copy with dotted parameters changed, values with or without units.
+
+        None restores a table key's default; a bench section may drop its ``bench.``.
+
+        Examples
+        --------
+        .. code-block:: python
 
             scn.replace(**{"bench.friction.static_force_pos": "160 N",
                            "controller.eps1": "0.5 mm", "sensors.seed": 3,

@@ -200,8 +200,8 @@ def compute_metrics(result: Result, options: MetricOptions | None = None) -> dic
     """The metrics of a closed-loop Result as a JSON-ready dict (SI units in the keys).
 
     Errors, on the measured position (``*_measured_m``: what a bench, and the paper,
-    report) and on the true one: max_dynamic_error (max |y - y_d| while v_d != 0),
-    mean_static_error (mean |y - y_d| over static phases after the settling time).
+    report) and on the true one: max_dynamic_error (max ``|y - y_d|`` while ``v_d != 0``),
+    mean_static_error (mean ``|y - y_d|`` over static phases after the settling time).
     Slips, from the plant's friction mode (:func:`_slips`): slip_events (visible slips
     in static phases, each with its time, direction, travel and duration),
     micro_slip_events, settling_slip_events, correction_moves (the supervisor's knocks),

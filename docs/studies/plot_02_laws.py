@@ -1,11 +1,17 @@
-"""Every strategy over noise seeds, in one table and one figure (issue 10).
+"""
+Every law, alone and under each supervisor, over seeds
+======================================================
+
+Every strategy over noise seeds, in one table and one figure.
 
 Each law alone and under the paper's supervisor, the robust supervisor and the
 no-stick-slip strategy, over 200 noise seeds of the bench chain; written to
 ``out/laws/<scenario>/`` (the campaigns' tables) and ``docs/figures/laws.png``, and
-printed as the README's table (median [2.5 %, 97.5 %]; runs of 200).
+printed as this page's table (median [2.5 %, 97.5 %]; runs of 200).
 
-Run: python docs/laws_study.py [--seeds 200]
+Run: python docs/studies/plot_02_laws.py [--seeds 200]
+
+This page ran at the docs build's size (40 seeds); the full study is ``--seeds 200`` (``PNEUMADRIVE_DOCS_FULL=1``), which also writes the figure to ``docs/figures/``.
 """
 
 from __future__ import annotations
@@ -17,10 +23,20 @@ import numpy as np
 
 import pneumadrive as pn
 
+import os
+
+#: the docs build runs this study at the size below; PNEUMADRIVE_DOCS_FULL=1 (or the
+#: command line's options) runs it at full size and writes docs/figures/ as well
+FULL = os.environ.get("PNEUMADRIVE_DOCS_FULL") == "1"
+STUDY_OUT = Path(os.environ.get("PNEUMADRIVE_STUDY_OUT", "out"))
+# docs/figures (the gallery runs a study from its folder, without __file__)
+FIGURES = (Path(__file__).resolve().parent if "__file__" in globals()
+           else Path.cwd()).parent / "figures"
+
 SCENARIOS = ("paper-fig9", "paper-fig10", "robust-switching", "no-stick-slip",
              "backstepping", "backstepping-switching", "sliding", "sliding-switching",
              "supertwisting", "supertwisting-switching", "pid", "pid-switching")
-OUT = Path("out/laws")
+OUT = STUDY_OUT / "laws"
 
 
 def _q(col, fmt="{:.3g}", scale=1.0) -> str:
@@ -30,8 +46,8 @@ def _q(col, fmt="{:.3g}", scale=1.0) -> str:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=200)
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--seeds", type=int, default=200 if FULL else 40)
     args = ap.parse_args()
     tables = {}
     for name in SCENARIOS:
@@ -49,17 +65,17 @@ def main() -> None:
               f"{_q(t.mean_static_error_m, scale=1e3)} | {_q(t.slip_events, '{:.0f}')} | "
               f"{int((t.slip_events > 0).sum())} | {int((t.slip_events_after_switch > 0).sum())} | "
               f"{int((t.runaways > 0).sum())} | {_q(t.pressure_drift_pa_per_s, scale=1e-3)} |")
-    _figure(tables, Path(__file__).parent / "figures" / "laws.png")
+    _figure(tables, FIGURES / "laws.png")
 
 
 def _figure(tables: dict, path: Path) -> None:
-    from matplotlib.figure import Figure
+    import matplotlib.pyplot as plt
 
     names = [n for n in tables if not n.startswith("pid")]  # the PID is off these scales
     panels = (("max_dynamic_error_measured_m", 1e3, "max dynamic error, measured [mm]"),
               ("mean_static_error_measured_m", 1e3, "mean static error, measured [mm]"),
               ("slip_events", 1.0, "visible slips in static phases"))
-    fig = Figure(figsize=(12, 5.5), layout="constrained")
+    fig = plt.figure(figsize=(12, 5.5), layout="constrained")
     axes = fig.subplots(1, len(panels) + 1, sharey=True)
     y = np.arange(len(names))
     for ax, (key, scale, label) in zip(axes, panels):
@@ -79,8 +95,9 @@ def _figure(tables: dict, path: Path) -> None:
     fig.suptitle(f"Every strategy over {len(next(iter(tables.values())))} noise seeds of "
                  "the bench chain (boxes: quartiles, whiskers: 2.5-97.5 %)",
                  fontsize="medium")
-    fig.savefig(path, dpi=90)
-    print(f"wrote {path}")
+    if FULL:
+        fig.savefig(path, dpi=90)
+        print(f"wrote {path}")
 
 
 if __name__ == "__main__":

@@ -1,4 +1,8 @@
-"""The switch thresholds exercised: eps1, eps2 and the move time (issue 10, item 5).
+"""
+The switch thresholds exercised
+===============================
+
+The switch thresholds exercised: eps1, eps2 and the move time.
 
 With the paper's 2 s moves the carriage is already stuck when v_d reaches 0, so the
 switch fires at that sample and eps1, eps2 never bind. Shorter moves leave the carriage
@@ -9,7 +13,9 @@ paper's supervisor and the robust one, each (move time, eps1, eps2) over noise s
 the bench chain; written to ``out/thresholds/`` (the campaigns' tables) and
 ``docs/figures/thresholds.png``, and printed as a table.
 
-Run: python docs/threshold_study.py [--seeds 20]
+Run: python docs/studies/plot_03_thresholds.py [--seeds 20]
+
+This page ran at the docs build's size (6 seeds); the full study is ``--seeds 20`` (``PNEUMADRIVE_DOCS_FULL=1``), which also writes the figure to ``docs/figures/``.
 """
 
 from __future__ import annotations
@@ -21,11 +27,21 @@ import numpy as np
 
 import pneumadrive as pn
 
+import os
+
+#: the docs build runs this study at the size below; PNEUMADRIVE_DOCS_FULL=1 (or the
+#: command line's options) runs it at full size and writes docs/figures/ as well
+FULL = os.environ.get("PNEUMADRIVE_DOCS_FULL") == "1"
+STUDY_OUT = Path(os.environ.get("PNEUMADRIVE_STUDY_OUT", "out"))
+# docs/figures (the gallery runs a study from its folder, without __file__)
+FIGURES = (Path(__file__).resolve().parent if "__file__" in globals()
+           else Path.cwd()).parent / "figures"
+
 DURATIONS = ("2 s", "1.2 s", "0.8 s")   # every move; 0.8 s peaks at 0.68 m/s
 EPS1 = ("0.1 mm", "0.3 mm", "0.6 mm", "1 mm")
 EPS2 = ("1 mm/s", "3 mm/s", "10 mm/s", "30 mm/s")
 SCENARIOS = ("paper-fig10", "robust-switching")
-OUT = Path("out/thresholds")
+OUT = STUDY_OUT / "thresholds"
 KEYS = ("trajectory.moves.duration", "controller.eps1", "controller.eps2")
 
 
@@ -48,8 +64,8 @@ def summary(table):
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=20)
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--seeds", type=int, default=20 if FULL else 6)
     args = ap.parse_args()
     sums = {}
     for name in SCENARIOS:
@@ -64,17 +80,17 @@ def main() -> None:
             print(f"{r[KEYS[0]]:>6.2g} {1e3 * r[KEYS[1]]:>7.2g} {1e3 * r[KEYS[2]]:>8.3g} "
                   f"{1e3 * r['static_mm']:>7.3f} {r['slips']:>6.0f} {r['slipped']:>8.2f} "
                   f"{r['held']:>6.2f}")
-    _figure(sums, Path(__file__).parent / "figures" / "thresholds.png")
+    _figure(sums, FIGURES / "thresholds.png")
 
 
 def _figure(sums: dict, path: Path) -> None:
-    from matplotlib.figure import Figure
+    import matplotlib.pyplot as plt
 
     rows = (("static_mm", 1e3, "static error, measured [mm]"),
             ("slipped", 1.0, "runs with a visible slip"),
             ("held", 1.0, "runs slipping or running away while held"))
     durations = sorted({float(d.split()[0]) for d in DURATIONS}, reverse=True)
-    fig = Figure(figsize=(12, 9.2), layout="constrained")
+    fig = plt.figure(figsize=(12, 9.2), layout="constrained")
     axes = fig.subplots(len(rows), len(durations), sharex=True, sharey="row")
     for (name, s), style in zip(sums.items(), ("-", "--")):
         s = s.reset_index()
@@ -96,8 +112,9 @@ def _figure(sums: dict, path: Path) -> None:
     fig.suptitle("The switch thresholds over the move time: the paper's supervisor (solid) "
                  "and the robust one (dashed); medians and rates over noise seeds",
                  fontsize="medium")
-    fig.savefig(path, dpi=90)
-    print(f"wrote {path}")
+    if FULL:
+        fig.savefig(path, dpi=90)
+        print(f"wrote {path}")
 
 
 if __name__ == "__main__":

@@ -1,16 +1,20 @@
-"""Does a calibrated bench predict what the true drive does? Recordings made by the tool
-on a drive that differs from the built-in bench, calibrated from the built-in bench,
-then campaigns over noise seeds of paper-fig9, paper-fig10 and no-stick-slip on the
-true drive and on the calibrated bench, side by side.
+"""
+Does a calibrated bench predict the drive?
+==========================================
+
+Does a calibrated bench predict what the true drive does? Recordings made by the tool on a drive that differs from the built-in bench, calibrated from the built-in bench, then campaigns over noise seeds of paper-fig9, paper-fig10 and no-stick-slip on the true drive and on the calibrated bench, side by side.
 
 Two drives:
+
 - "same physics": every fitted parameter changed (mass +10 %, F_s +15 / -10 %, F_c +10 /
   -8 %, Stribeck +25 %, viscous 84 N s/m, dead volumes +15 / -15 %);
 - "physics the model lacks": the same, plus heat exchange with the walls (the thermal
   chambers, 50 W/(m^2 K)), a valve hysteresis of 0.05 V and twice the leakage, calibrated
   with the polytropic, hysteresis-free model of the built-in bench.
 
-Run: python docs/calibration_study.py [--seeds 20]   (about two minutes here)
+Run: python docs/studies/plot_08_calibration.py [--seeds 20]   (about two minutes here)
+
+This page ran at the docs build's size (3 seeds); the full study is ``--seeds 20`` (``PNEUMADRIVE_DOCS_FULL=1``).
 """
 
 from __future__ import annotations
@@ -25,6 +29,13 @@ from pathlib import Path
 import numpy as np
 
 import pneumadrive as pn
+
+import os
+
+#: the docs build runs this study at the size below; PNEUMADRIVE_DOCS_FULL=1 (or the
+#: command line's options) runs it at full size and writes docs/figures/ as well
+FULL = os.environ.get("PNEUMADRIVE_DOCS_FULL") == "1"
+STUDY_OUT = Path(os.environ.get("PNEUMADRIVE_STUDY_OUT", "out"))
 from pneumadrive.calibration.drive import DEFAULT_FREE, _value_and_unit
 from pneumadrive.calibration.recording import Recording
 
@@ -73,8 +84,8 @@ def campaign(scenario: str, bench, seeds: int, first: int = 0) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=20)
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--seeds", type=int, default=20 if FULL else 3)
     ap.add_argument("--json", help="write the figures to this file")
     args = ap.parse_args(argv)
     start = pn.default_bench()
@@ -114,4 +125,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    main()

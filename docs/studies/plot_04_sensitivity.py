@@ -1,12 +1,18 @@
-"""Which of the reconstructed values do the paper's conclusions depend on?
+"""
+Which reconstructed values the conclusions depend on
+====================================================
 
-The campaign behind the README's section on sensitivity. For paper-fig9 (position
+Which of the reconstructed values do the paper's conclusions depend on?
+
+For paper-fig9 (position
 control) and paper-fig10 (switching), each reconstructed value is swept one at a time
 over a plausible range (5 values, 10 noise seeds each), then all together over a Latin
 hypercube of 500 points; written to ``out/sensitivity/`` (the campaigns' tables) and
 ``docs/figures/sensitivity.png``, and printed as two tables.
 
-Run: python docs/sensitivity_study.py [--seeds 10] [--samples 500]
+Run: python docs/studies/plot_04_sensitivity.py [--seeds 10] [--samples 500]
+
+This page ran at the docs build's size (2 seeds, 30 samples); the full study is ``--seeds 10``, ``--samples 500`` (``PNEUMADRIVE_DOCS_FULL=1``), which also writes the figure to ``docs/figures/``.
 """
 
 from __future__ import annotations
@@ -17,6 +23,16 @@ from pathlib import Path
 import numpy as np
 
 import pneumadrive as pn
+
+import os
+
+#: the docs build runs this study at the size below; PNEUMADRIVE_DOCS_FULL=1 (or the
+#: command line's options) runs it at full size and writes docs/figures/ as well
+FULL = os.environ.get("PNEUMADRIVE_DOCS_FULL") == "1"
+STUDY_OUT = Path(os.environ.get("PNEUMADRIVE_STUDY_OUT", "out"))
+# docs/figures (the gallery runs a study from its folder, without __file__)
+FIGURES = (Path(__file__).resolve().parent if "__file__" in globals()
+           else Path.cwd()).parent / "figures"
 
 # the reconstructed values and a plausible range for each (bench.toml, docs/MODEL.md 1)
 RANGES = {
@@ -38,7 +54,7 @@ METRICS = (("slip_events", 1.0, "slips (static)"),
            ("runaways", 1.0, "runaways"),
            ("max_dynamic_error_measured_m", 1e3, "max dyn. err [mm]"),
            ("mean_static_error_measured_m", 1e3, "static err [mm]"))
-OUT = Path("out/sensitivity")  # the errors as measured, slips visible (> 10 um)
+OUT = STUDY_OUT / "sensitivity"  # the errors as measured, slips visible (> 10 um)
 
 
 def _spec(lo, hi, unit, n=5):
@@ -71,9 +87,9 @@ def hypercube(name: str, samples: int):
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=10)
-    ap.add_argument("--samples", type=int, default=500)
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--seeds", type=int, default=10 if FULL else 2)
+    ap.add_argument("--samples", type=int, default=500 if FULL else 30)
     args = ap.parse_args()
     results, cubes = {}, {}
     for name in ("paper-fig9", "paper-fig10"):
@@ -98,14 +114,14 @@ def main() -> None:
         print("Spearman rank correlation with slips (static): " + ", ".join(
             f"{p.split('.')[-1]} {r:+.2f}" for p, r in sorted(ranks.items(),
                                                                key=lambda kv: -abs(kv[1]))))
-    _figure(results, Path(__file__).parent / "figures" / "sensitivity.png")
+    _figure(results, FIGURES / "sensitivity.png")
 
 
 def _figure(results: dict, path: Path) -> None:
-    from matplotlib.figure import Figure
+    import matplotlib.pyplot as plt
 
     params = list(RANGES)
-    fig = Figure(figsize=(12, 6.5), layout="constrained")
+    fig = plt.figure(figsize=(12, 6.5), layout="constrained")
     axes = fig.subplots(1, 4, sharey=True)
     y = np.arange(len(params))
     panels = (METRICS[0], ("held_rate", 1.0, "runs slipping or running away while held"),
@@ -124,8 +140,9 @@ def _figure(results: dict, path: Path) -> None:
     axes[0].legend(loc="lower right", fontsize="small")
     fig.suptitle("Median of each metric over the range of each reconstructed value (one at a "
                  "time; | marks the range's low end)", fontsize="medium")
-    fig.savefig(path, dpi=90)
-    print(f"wrote {path}")
+    if FULL:
+        fig.savefig(path, dpi=90)
+        print(f"wrote {path}")
 
 
 if __name__ == "__main__":

@@ -1,4 +1,8 @@
-"""What each fault does to each law, and what the guard changes (issue 13).
+"""
+Faults, and a guard that sees them
+==================================
+
+What each fault does to each law, and what the guard changes.
 
 Every fault case of :data:`pneumadrive.faults.CASES`, started at 13 s (in the middle of
 the second move, the carriage at about 0 mm going to -125 mm), on each of six shipped
@@ -7,10 +11,12 @@ supervisor, the robust one and the settle one), without and with the guard, over
 seeds of the bench chain: one campaign a scenario (``pn.sweep`` over ``faults.case`` and
 ``guard.enabled``), and one with the guard's full safe state (the dump valve and the rod
 clamp: ``guard.safe_state = "dump"``, ``guard.clamp = true``), written to
-``out/faults/``; printed as the README's two tables and drawn in
+``out/faults/``; printed as two tables and drawn in
 ``docs/figures/faults.png``.
 
-Run: python docs/fault_study.py [--seeds 10]
+Run: python docs/studies/plot_07_faults.py [--seeds 10]
+
+This page ran at the docs build's size (1 seed); the full study is ``--seeds 10`` (``PNEUMADRIVE_DOCS_FULL=1``), which also writes the figure to ``docs/figures/``.
 """
 
 from __future__ import annotations
@@ -21,13 +27,23 @@ from pathlib import Path
 import numpy as np
 
 import pneumadrive as pn
+
+import os
+
+#: the docs build runs this study at the size below; PNEUMADRIVE_DOCS_FULL=1 (or the
+#: command line's options) runs it at full size and writes docs/figures/ as well
+FULL = os.environ.get("PNEUMADRIVE_DOCS_FULL") == "1"
+STUDY_OUT = Path(os.environ.get("PNEUMADRIVE_STUDY_OUT", "out"))
+# docs/figures (the gallery runs a study from its folder, without __file__)
+FIGURES = (Path(__file__).resolve().parent if "__file__" in globals()
+           else Path.cwd()).parent / "figures"
 from pneumadrive.faults import CASES
 
 SCENARIOS = {"paper-fig9": "linearising", "pid": "PID", "sliding": "sliding",
              "paper-fig10": "switching", "robust-switching": "robust", "no-stick-slip": "settle"}
 START = "13 s"
-OUT = Path("out/faults")
-FIGURE = Path(__file__).parent / "figures" / "faults.png"
+OUT = STUDY_OUT / "faults"
+FIGURE = FIGURES / "faults.png"
 
 
 def campaign(name: str, seeds: int, clamp: bool = False):
@@ -50,7 +66,7 @@ def _range(values, scale=1e3, digits=0) -> str:
 
 
 def tables(runs: dict, clamped: dict) -> tuple[str, str, dict]:
-    """The README's two tables (markdown) and what the figure draws: the median error
+    """The two tables (markdown) and what the figure draws: the median error
     without the guard, the guard's median detection delay (NaN: not detected)."""
     head = "| fault | " + " | ".join(SCENARIOS.values()) + " |"
     lines = [head, "|---" * (len(SCENARIOS) + 1) + "|"]
@@ -132,13 +148,14 @@ def figure(grid: dict, seeds: int) -> None:
                         color="white" if dark else "black")
         fig.colorbar(image, ax=ax, label="log10 of the value", shrink=0.5)
     fig.suptitle("Each fault at 13 s (mid second move), each law, the bench's measurement chain")
-    fig.savefig(FIGURE, dpi=110)
-    print(f"wrote {FIGURE}")
+    if FULL:
+        fig.savefig(FIGURE, dpi=110)
+        print(f"wrote {FIGURE}")
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=10)
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--seeds", type=int, default=10 if FULL else 1)
     args = ap.parse_args()
     runs = {name: campaign(name, args.seeds) for name in SCENARIOS}
     clamped = {name: campaign(name, args.seeds, clamp=True) for name in SCENARIOS}

@@ -1,6 +1,10 @@
-"""Fig. 9 as the paper saw it: which mechanism turns the hunting cycle into late, rare slips?
+"""
+Fig. 9 as the paper saw it
+==========================
 
-The campaign behind the README's section on Fig. 9 (issue 11). paper-fig9 (position
+Fig. 9 as the paper saw it: which mechanism turns the hunting cycle into late, rare slips?
+
+9. paper-fig9 (position
 control alone) with the bench's measurement chain, over noise seeds 0 to 49, for the
 default bench and for each candidate mechanism alone and in combination, at plausible
 values:
@@ -22,9 +26,11 @@ paper's picture if at least half the seeds meet all five. The one retained is th
 paper-fig10 (the switching law): no slip after the switch in any seed, errors within
 +-30 % of 1.65 mm and 0.18 mm in at least half.
 
-Writes out/fig9-study/ (each campaign's table) and prints the tables the README quotes.
+Writes out/fig9-study/ (each campaign's table) and prints the tables below.
 
-Run: python docs/fig9_study.py [--seeds 50]
+Run: python docs/studies/plot_06_fig9.py [--seeds 50]
+
+This page ran at the docs build's size (5 seeds); the full study is ``--seeds 50`` (``PNEUMADRIVE_DOCS_FULL=1``), which also writes the figure to ``docs/figures/``.
 """
 
 from __future__ import annotations
@@ -37,7 +43,17 @@ import numpy as np
 
 import pneumadrive as pn
 
-OUT = Path("out/fig9-study")
+import os
+
+#: the docs build runs this study at the size below; PNEUMADRIVE_DOCS_FULL=1 (or the
+#: command line's options) runs it at full size and writes docs/figures/ as well
+FULL = os.environ.get("PNEUMADRIVE_DOCS_FULL") == "1"
+STUDY_OUT = Path(os.environ.get("PNEUMADRIVE_STUDY_OUT", "out"))
+# docs/figures (the gallery runs a study from its folder, without __file__)
+FIGURES = (Path(__file__).resolve().parent if "__file__" in globals()
+           else Path.cwd()).parent / "figures"
+
+OUT = STUDY_OUT / "fig9-study"
 # (label, dotted changes): each mechanism alone, then together
 CONFIGS = [
     ("default bench", {}),
@@ -101,8 +117,8 @@ def campaign(name: str, label: str, changes: dict, seeds: int):
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=50)
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--seeds", type=int, default=50 if FULL else 5)
     args = parser.parse_args()
     rows = []
     for label, changes in CONFIGS:
@@ -150,10 +166,27 @@ def figure(changes: dict, label: str, seeds: int) -> None:
     seed, exp = runs[int(np.nanargmin(cost))]
     fig = pn.plot_experiment(exp.result, metrics=exp.metrics,
                              title=f"paper-fig9, {label}, bench chain seed {seed}")
-    path = Path(__file__).parent / "figures" / "fig9-study.png"
-    fig.savefig(path, dpi=90)
-    print(f"wrote {path} (seed {seed}: {len(exp.metrics['slip_events'])} slips, first "
-          f"{exp.metrics['first_slip_after_stop_s']} s after its stop)")
+    _show(fig)
+    path = FIGURES / "fig9-study.png"
+    if FULL:
+        fig.savefig(path, dpi=90)
+        print(f"wrote {path} (seed {seed}: {len(exp.metrics['slip_events'])} slips, first "
+              f"{exp.metrics['first_slip_after_stop_s']} s after its stop)")
+
+
+def _show(fig) -> None:
+    """Show a figure made apart from pyplot (pn.plot_experiment's) on this page."""
+    import io
+
+    import matplotlib.image as mpimg
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90)
+    buf.seek(0)
+    image = mpimg.imread(buf)
+    shown = plt.figure(figsize=(image.shape[1] / 90, image.shape[0] / 90), dpi=90)
+    shown.figimage(image)
 
 
 def _line(r: dict) -> str:

@@ -1,12 +1,17 @@
-"""True stick against LuGre on the paper's two experiments: the campaign behind the
-README's section "A smooth friction model judges the cure wrongly".
+"""
+A smooth friction model judges the cure wrongly
+===============================================
+
+True stick against LuGre on the paper's two experiments.
 
 Runs paper-fig9 and paper-fig10 with friction.model = "stick" (the scenarios' step, Ts)
 and "lugre" (Ts/4: its bristle is stiff at speed, docs/MODEL.md 2.6), with ideal sensors
 and with the bench chain over noise seeds 0..N-1, prints mean, standard deviation and
 range of each metric, and draws docs/figures/lugre.png (seed 0, bench chain).
 
-Run: python docs/lugre_study.py [--seeds 8]
+Run: python docs/studies/plot_05_lugre.py [--seeds 8]
+
+This page ran at the docs build's size (3 seeds); the full study is ``--seeds 8`` (``PNEUMADRIVE_DOCS_FULL=1``), which also writes the figure to ``docs/figures/``.
 """
 
 from __future__ import annotations
@@ -17,6 +22,16 @@ from pathlib import Path
 import numpy as np
 
 import pneumadrive as pn
+
+import os
+
+#: the docs build runs this study at the size below; PNEUMADRIVE_DOCS_FULL=1 (or the
+#: command line's options) runs it at full size and writes docs/figures/ as well
+FULL = os.environ.get("PNEUMADRIVE_DOCS_FULL") == "1"
+STUDY_OUT = Path(os.environ.get("PNEUMADRIVE_STUDY_OUT", "out"))
+# docs/figures (the gallery runs a study from its folder, without __file__)
+FIGURES = (Path(__file__).resolve().parent if "__file__" in globals()
+           else Path.cwd()).parent / "figures"
 from pneumadrive.results.metrics import static_phases
 from pneumadrive.sensing.sensors import SensorChain
 
@@ -44,8 +59,8 @@ def measured(exp) -> dict:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=8)
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--seeds", type=int, default=8 if FULL else 3)
     args = ap.parse_args()
     shown = {}
     header = f"{'scenario':<12} {'friction':<8} {'sensors':<14}" + "".join(
@@ -73,13 +88,13 @@ def main() -> None:
                                  f"{v.mean():.2f} ± {v.std(ddof=1):.2f} [{v.min():.2f}, {v.max():.2f}]")
                 label = "ideal" if sensors == "ideal" else f"bench x{len(seeds)}"
                 print(f"{name:<12} {model:<8} {label:<14}" + "".join(f" {c:>24}" for c in cells))
-    _figure(shown, Path(__file__).parent / "figures" / "lugre.png")
+    _figure(shown, FIGURES / "lugre.png")
 
 
 def _figure(shown: dict, path: Path) -> None:
-    from matplotlib.figure import Figure
+    import matplotlib.pyplot as plt
 
-    fig = Figure(figsize=(11, 7.5), layout="constrained")
+    fig = plt.figure(figsize=(11, 7.5), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
     for ax, name in zip(axes[:2], ("paper-fig9", "paper-fig10")):
         for model, color in (("stick", "C0"), ("lugre", "C3")):
@@ -103,8 +118,9 @@ def _figure(shown: dict, path: Path) -> None:
     ax.set_title("paper-fig10 with LuGre: the held force lies between F_c and F_s",
                  fontsize="medium", loc="left")
     ax.legend(loc="lower left", fontsize="small", ncol=3)
-    fig.savefig(path, dpi=90)
-    print(f"wrote {path}")
+    if FULL:
+        fig.savefig(path, dpi=90)
+        print(f"wrote {path}")
 
 
 if __name__ == "__main__":
