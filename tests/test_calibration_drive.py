@@ -56,8 +56,17 @@ def test_the_spools_history_is_the_plants_spool(truth):
     u = np.stack([r["u_P"], r["u_N"]], axis=1)
     starts = np.arange(0, u.shape[0], 1000)
     s = D.spools_at(bench, u, starts, 1e-3, scn.substeps)
-    np.testing.assert_allclose(s[:, 0, 0], r["x_P"][starts], atol=1e-9)
-    np.testing.assert_allclose(s[:, 1, 0], r["x_N"][starts], atol=1e-9)
+    # the plant splits a step at a friction event, and Runge-Kutta's steps split in two
+    # are not the one step spools_at takes: the difference (RK4's truncation on a 200 Hz
+    # spool) decays with the spool over a few ms. Exact where no event came in the 20 ms
+    # before a start, within that truncation where one did
+    times = np.array([e.t for e in r.events])
+    split = np.array([np.any((times < k * 1e-3) & (times > k * 1e-3 - 0.02)) for k in starts])
+    assert split.sum() <= 5
+    for side, name in ((0, "x_P"), (1, "x_N")):
+        np.testing.assert_allclose(s[~split, side, 0], r[name][starts[~split]], atol=1e-9)
+        np.testing.assert_allclose(s[split, side, 0], r[name][starts[split]], rtol=1e-3,
+                                   atol=1e-6)
 
 
 def test_a_window_restarted_from_the_true_state_replays_the_run(truth):
