@@ -9,7 +9,6 @@ pushing on.
 """
 
 import matplotlib.pyplot as plt
-import numpy as np
 
 import pneumadrive as pn
 

@@ -360,8 +360,33 @@ def test_identify_gives_what_model_takes():
         pn.FeedbackLinearising(bench, "model.json")
 
 
-def test_compute_metrics_names_a_wrong_argument():
+def test_public_entry_points_name_a_wrong_argument():
+    """A wrong type is one TypeError (also a ParameterError) that names the argument."""
     import pneumadrive as pn
 
-    with pytest.raises(TypeError, match="^result: expected a pneumadrive Result, got Trajectory"):
-        pn.compute_metrics(pn.load_scenario("paper-fig10").trajectory)
+    bench = pn.default_bench()
+    scn = pn.load_scenario("paper-fig10")
+    cases = [
+        (lambda: pn.compute_metrics(scn.trajectory), "result: expected a Result, got Trajectory"),
+        (lambda: pn.compute_metrics(None), "result: expected a Result, got NoneType"),
+        (lambda: pn.run_scenario(bench), "scn: expected a Scenario"),
+        (lambda: pn.sweep(bench, seeds=2), "scenario: expected a Scenario"),
+        (lambda: pn.plot_drive(scn.trajectory, bench), "result: expected a Result"),
+        (lambda: pn.plot_experiment(scn), "result: expected a Result, got Scenario"),
+        (lambda: pn.identify("bench"), "bench: expected a Bench, got str"),
+        (lambda: pn.rest_pressures("bench"), "bench: expected a Bench, got str"),
+        (lambda: pn.FeedbackLinearising("bench", pn.identify(bench)), "bench: expected a Bench"),
+    ]
+    for call, message in cases:
+        with pytest.raises(TypeError, match="^" + message.replace("(", r"\(")) as exc:
+            call()
+        assert isinstance(exc.value, pn.ParameterError) and "\n" not in str(exc.value)
+
+
+def test_run_scenario_takes_a_name_and_calibrate_one_recording(tmp_path):
+    import pneumadrive as pn
+
+    exp = pn.run_scenario("paper-fig10")
+    assert exp.scenario.name == "paper-fig10"
+    with pytest.raises(pn.ParameterError, match="^nofile.csv: cannot read"):
+        pn.calibrate("nofile.csv")  # one path, not its characters

@@ -6,12 +6,12 @@ Every strategy over noise seeds, in one table and one figure.
 
 Each law alone and under the paper's supervisor, the robust supervisor and the
 no-stick-slip strategy, over 200 noise seeds of the bench chain; written to
-``out/laws/<scenario>/`` (the campaigns' tables) and ``docs/figures/laws.png``, and
+``out/laws/<scenario>/`` (the campaigns' tables) and the figure below, and
 printed as this page's table (median [2.5 %, 97.5 %]; runs of 200).
 
 Run: python docs/studies/plot_02_laws.py [--seeds 200]
 
-This page ran at the docs build's size (40 seeds); the full study is ``--seeds 200`` (``PNEUMADRIVE_DOCS_FULL=1``), which also writes the figure to ``docs/figures/``.
+This page ran at the docs build's size (40 seeds); the full study is ``--seeds 200`` (``PNEUMADRIVE_DOCS_FULL=1``).
 """
 
 from __future__ import annotations
@@ -26,12 +26,9 @@ import pneumadrive as pn
 import os
 
 #: the docs build runs this study at the size below; PNEUMADRIVE_DOCS_FULL=1 (or the
-#: command line's options) runs it at full size and writes docs/figures/ as well
+#: command line's options) runs it at full size
 FULL = os.environ.get("PNEUMADRIVE_DOCS_FULL") == "1"
 STUDY_OUT = Path(os.environ.get("PNEUMADRIVE_STUDY_OUT", "out"))
-# docs/figures (the gallery runs a study from its folder, without __file__)
-FIGURES = (Path(__file__).resolve().parent if "__file__" in globals()
-           else Path.cwd()).parent / "figures"
 
 SCENARIOS = ("paper-fig9", "paper-fig10", "robust-switching", "no-stick-slip",
              "backstepping", "backstepping-switching", "sliding", "sliding-switching",
@@ -65,7 +62,7 @@ def main() -> None:
               f"{_q(t.mean_static_error_m, scale=1e3)} | {_q(t.slip_events, '{:.0f}')} | "
               f"{int((t.slip_events > 0).sum())} | {int((t.slip_events_after_switch > 0).sum())} | "
               f"{int((t.runaways > 0).sum())} | {_q(t.pressure_drift_pa_per_s, scale=1e-3)} |")
-    _figure(tables, FIGURES / "laws.png")
+    _figure(tables, None)
 
 
 def _figure(tables: dict, path: Path) -> None:
@@ -95,9 +92,6 @@ def _figure(tables: dict, path: Path) -> None:
     fig.suptitle(f"Every strategy over {len(next(iter(tables.values())))} noise seeds of "
                  "the bench chain (boxes: quartiles, whiskers: 2.5-97.5 %)",
                  fontsize="medium")
-    if FULL:
-        fig.savefig(path, dpi=90)
-        print(f"wrote {path}")
 
 
 if __name__ == "__main__":

@@ -11,11 +11,11 @@ lagging and still moving at the stop: then eps2 decides when the pressures are c
 (one below the stuck error never does, and position control stick-slips). For the
 paper's supervisor and the robust one, each (move time, eps1, eps2) over noise seeds of
 the bench chain; written to ``out/thresholds/`` (the campaigns' tables) and
-``docs/figures/thresholds.png``, and printed as a table.
+the figure below, and printed as a table.
 
 Run: python docs/studies/plot_03_thresholds.py [--seeds 20]
 
-This page ran at the docs build's size (6 seeds); the full study is ``--seeds 20`` (``PNEUMADRIVE_DOCS_FULL=1``), which also writes the figure to ``docs/figures/``.
+This page ran at the docs build's size (6 seeds); the full study is ``--seeds 20`` (``PNEUMADRIVE_DOCS_FULL=1``).
 """
 
 from __future__ import annotations
@@ -30,12 +30,9 @@ import pneumadrive as pn
 import os
 
 #: the docs build runs this study at the size below; PNEUMADRIVE_DOCS_FULL=1 (or the
-#: command line's options) runs it at full size and writes docs/figures/ as well
+#: command line's options) runs it at full size
 FULL = os.environ.get("PNEUMADRIVE_DOCS_FULL") == "1"
 STUDY_OUT = Path(os.environ.get("PNEUMADRIVE_STUDY_OUT", "out"))
-# docs/figures (the gallery runs a study from its folder, without __file__)
-FIGURES = (Path(__file__).resolve().parent if "__file__" in globals()
-           else Path.cwd()).parent / "figures"
 
 DURATIONS = ("2 s", "1.2 s", "0.8 s")   # every move; 0.8 s peaks at 0.68 m/s
 EPS1 = ("0.1 mm", "0.3 mm", "0.6 mm", "1 mm")
@@ -80,7 +77,7 @@ def main() -> None:
             print(f"{r[KEYS[0]]:>6.2g} {1e3 * r[KEYS[1]]:>7.2g} {1e3 * r[KEYS[2]]:>8.3g} "
                   f"{1e3 * r['static_mm']:>7.3f} {r['slips']:>6.0f} {r['slipped']:>8.2f} "
                   f"{r['held']:>6.2f}")
-    _figure(sums, FIGURES / "thresholds.png")
+    _figure(sums, None)
 
 
 def _figure(sums: dict, path: Path) -> None:
@@ -112,9 +109,6 @@ def _figure(sums: dict, path: Path) -> None:
     fig.suptitle("The switch thresholds over the move time: the paper's supervisor (solid) "
                  "and the robust one (dashed); medians and rates over noise seeds",
                  fontsize="medium")
-    if FULL:
-        fig.savefig(path, dpi=90)
-        print(f"wrote {path}")
 
 
 if __name__ == "__main__":

@@ -8,11 +8,11 @@ For paper-fig9 (position
 control) and paper-fig10 (switching), each reconstructed value is swept one at a time
 over a plausible range (5 values, 10 noise seeds each), then all together over a Latin
 hypercube of 500 points; written to ``out/sensitivity/`` (the campaigns' tables) and
-``docs/figures/sensitivity.png``, and printed as two tables.
+the figure below, and printed as two tables.
 
 Run: python docs/studies/plot_04_sensitivity.py [--seeds 10] [--samples 500]
 
-This page ran at the docs build's size (2 seeds, 30 samples); the full study is ``--seeds 10``, ``--samples 500`` (``PNEUMADRIVE_DOCS_FULL=1``), which also writes the figure to ``docs/figures/``.
+This page ran at the docs build's size (2 seeds, 30 samples); the full study is ``--seeds 10``, ``--samples 500`` (``PNEUMADRIVE_DOCS_FULL=1``).
 """
 
 from __future__ import annotations
@@ -27,12 +27,9 @@ import pneumadrive as pn
 import os
 
 #: the docs build runs this study at the size below; PNEUMADRIVE_DOCS_FULL=1 (or the
-#: command line's options) runs it at full size and writes docs/figures/ as well
+#: command line's options) runs it at full size
 FULL = os.environ.get("PNEUMADRIVE_DOCS_FULL") == "1"
 STUDY_OUT = Path(os.environ.get("PNEUMADRIVE_STUDY_OUT", "out"))
-# docs/figures (the gallery runs a study from its folder, without __file__)
-FIGURES = (Path(__file__).resolve().parent if "__file__" in globals()
-           else Path.cwd()).parent / "figures"
 
 # the reconstructed values and a plausible range for each (bench.toml, docs/MODEL.md 1)
 RANGES = {
@@ -114,7 +111,7 @@ def main() -> None:
         print("Spearman rank correlation with slips (static): " + ", ".join(
             f"{p.split('.')[-1]} {r:+.2f}" for p, r in sorted(ranks.items(),
                                                                key=lambda kv: -abs(kv[1]))))
-    _figure(results, FIGURES / "sensitivity.png")
+    _figure(results, None)
 
 
 def _figure(results: dict, path: Path) -> None:
@@ -140,9 +137,6 @@ def _figure(results: dict, path: Path) -> None:
     axes[0].legend(loc="lower right", fontsize="small")
     fig.suptitle("Median of each metric over the range of each reconstructed value (one at a "
                  "time; | marks the range's low end)", fontsize="medium")
-    if FULL:
-        fig.savefig(path, dpi=90)
-        print(f"wrote {path}")
 
 
 if __name__ == "__main__":

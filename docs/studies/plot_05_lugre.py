@@ -7,11 +7,11 @@ True stick against LuGre on the paper's two experiments.
 Runs paper-fig9 and paper-fig10 with friction.model = "stick" (the scenarios' step, Ts)
 and "lugre" (Ts/4: its bristle is stiff at speed, docs/MODEL.md 2.6), with ideal sensors
 and with the bench chain over noise seeds 0..N-1, prints mean, standard deviation and
-range of each metric, and draws docs/figures/lugre.png (seed 0, bench chain).
+range of each metric, and draws the figure below (seed 0, bench chain).
 
 Run: python docs/studies/plot_05_lugre.py [--seeds 8]
 
-This page ran at the docs build's size (3 seeds); the full study is ``--seeds 8`` (``PNEUMADRIVE_DOCS_FULL=1``), which also writes the figure to ``docs/figures/``.
+This page ran at the docs build's size (3 seeds); the full study is ``--seeds 8`` (``PNEUMADRIVE_DOCS_FULL=1``).
 """
 
 from __future__ import annotations
@@ -26,12 +26,9 @@ import pneumadrive as pn
 import os
 
 #: the docs build runs this study at the size below; PNEUMADRIVE_DOCS_FULL=1 (or the
-#: command line's options) runs it at full size and writes docs/figures/ as well
+#: command line's options) runs it at full size
 FULL = os.environ.get("PNEUMADRIVE_DOCS_FULL") == "1"
 STUDY_OUT = Path(os.environ.get("PNEUMADRIVE_STUDY_OUT", "out"))
-# docs/figures (the gallery runs a study from its folder, without __file__)
-FIGURES = (Path(__file__).resolve().parent if "__file__" in globals()
-           else Path.cwd()).parent / "figures"
 from pneumadrive.results.metrics import static_phases
 from pneumadrive.sensing.sensors import SensorChain
 
@@ -88,7 +85,7 @@ def main() -> None:
                                  f"{v.mean():.2f} ± {v.std(ddof=1):.2f} [{v.min():.2f}, {v.max():.2f}]")
                 label = "ideal" if sensors == "ideal" else f"bench x{len(seeds)}"
                 print(f"{name:<12} {model:<8} {label:<14}" + "".join(f" {c:>24}" for c in cells))
-    _figure(shown, FIGURES / "lugre.png")
+    _figure(shown, None)
 
 
 def _figure(shown: dict, path: Path) -> None:
@@ -118,9 +115,6 @@ def _figure(shown: dict, path: Path) -> None:
     ax.set_title("paper-fig10 with LuGre: the held force lies between F_c and F_s",
                  fontsize="medium", loc="left")
     ax.legend(loc="lower left", fontsize="small", ncol=3)
-    if FULL:
-        fig.savefig(path, dpi=90)
-        print(f"wrote {path}")
 
 
 if __name__ == "__main__":

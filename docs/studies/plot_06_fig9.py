@@ -30,7 +30,7 @@ Writes out/fig9-study/ (each campaign's table) and prints the tables below.
 
 Run: python docs/studies/plot_06_fig9.py [--seeds 50]
 
-This page ran at the docs build's size (5 seeds); the full study is ``--seeds 50`` (``PNEUMADRIVE_DOCS_FULL=1``), which also writes the figure to ``docs/figures/``.
+This page ran at the docs build's size (5 seeds); the full study is ``--seeds 50`` (``PNEUMADRIVE_DOCS_FULL=1``).
 """
 
 from __future__ import annotations
@@ -46,12 +46,9 @@ import pneumadrive as pn
 import os
 
 #: the docs build runs this study at the size below; PNEUMADRIVE_DOCS_FULL=1 (or the
-#: command line's options) runs it at full size and writes docs/figures/ as well
+#: command line's options) runs it at full size
 FULL = os.environ.get("PNEUMADRIVE_DOCS_FULL") == "1"
 STUDY_OUT = Path(os.environ.get("PNEUMADRIVE_STUDY_OUT", "out"))
-# docs/figures (the gallery runs a study from its folder, without __file__)
-FIGURES = (Path(__file__).resolve().parent if "__file__" in globals()
-           else Path.cwd()).parent / "figures"
 
 OUT = STUDY_OUT / "fig9-study"
 # (label, dotted changes): each mechanism alone, then together
@@ -167,11 +164,6 @@ def figure(changes: dict, label: str, seeds: int) -> None:
     fig = pn.plot_experiment(exp.result, metrics=exp.metrics,
                              title=f"paper-fig9, {label}, bench chain seed {seed}")
     _show(fig)
-    path = FIGURES / "fig9-study.png"
-    if FULL:
-        fig.savefig(path, dpi=90)
-        print(f"wrote {path} (seed {seed}: {len(exp.metrics['slip_events'])} slips, first "
-              f"{exp.metrics['first_slip_after_stop_s']} s after its stop)")
 
 
 def _show(fig) -> None:

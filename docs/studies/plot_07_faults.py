@@ -12,11 +12,11 @@ seeds of the bench chain: one campaign a scenario (``pn.sweep`` over ``faults.ca
 ``guard.enabled``), and one with the guard's full safe state (the dump valve and the rod
 clamp: ``guard.safe_state = "dump"``, ``guard.clamp = true``), written to
 ``out/faults/``; printed as two tables and drawn in
-``docs/figures/faults.png``.
+the figure below.
 
 Run: python docs/studies/plot_07_faults.py [--seeds 10]
 
-This page ran at the docs build's size (1 seed); the full study is ``--seeds 10`` (``PNEUMADRIVE_DOCS_FULL=1``), which also writes the figure to ``docs/figures/``.
+This page ran at the docs build's size (1 seed); the full study is ``--seeds 10`` (``PNEUMADRIVE_DOCS_FULL=1``).
 """
 
 from __future__ import annotations
@@ -31,19 +31,15 @@ import pneumadrive as pn
 import os
 
 #: the docs build runs this study at the size below; PNEUMADRIVE_DOCS_FULL=1 (or the
-#: command line's options) runs it at full size and writes docs/figures/ as well
+#: command line's options) runs it at full size
 FULL = os.environ.get("PNEUMADRIVE_DOCS_FULL") == "1"
 STUDY_OUT = Path(os.environ.get("PNEUMADRIVE_STUDY_OUT", "out"))
-# docs/figures (the gallery runs a study from its folder, without __file__)
-FIGURES = (Path(__file__).resolve().parent if "__file__" in globals()
-           else Path.cwd()).parent / "figures"
 from pneumadrive.faults import CASES
 
 SCENARIOS = {"paper-fig9": "linearising", "pid": "PID", "sliding": "sliding",
              "paper-fig10": "switching", "robust-switching": "robust", "no-stick-slip": "settle"}
 START = "13 s"
 OUT = STUDY_OUT / "faults"
-FIGURE = FIGURES / "faults.png"
 
 
 def campaign(name: str, seeds: int, clamp: bool = False):
@@ -126,7 +122,7 @@ def figure(grid: dict, seeds: int) -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(12, 9.5), sharey=True, constrained_layout=True)
-    panels = ((False, f"without the guard: max |y - y_d| after the fault [mm]", "magma_r"),
+    panels = ((False, "without the guard: max |y - y_d| after the fault [mm]", "magma_r"),
               (True, "the guard: delay from the fault to its trip [ms]\n(blank: not detected)",
                "viridis"))
     for ax, (guarded, title, cmap) in zip(axes, panels):
@@ -148,9 +144,6 @@ def figure(grid: dict, seeds: int) -> None:
                         color="white" if dark else "black")
         fig.colorbar(image, ax=ax, label="log10 of the value", shrink=0.5)
     fig.suptitle("Each fault at 13 s (mid second move), each law, the bench's measurement chain")
-    if FULL:
-        fig.savefig(FIGURE, dpi=110)
-        print(f"wrote {FIGURE}")
 
 
 def main() -> None:

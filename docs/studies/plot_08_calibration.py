@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import sys
 import time
 from pathlib import Path
 
@@ -33,7 +32,7 @@ import pneumadrive as pn
 import os
 
 #: the docs build runs this study at the size below; PNEUMADRIVE_DOCS_FULL=1 (or the
-#: command line's options) runs it at full size and writes docs/figures/ as well
+#: command line's options) runs it at full size
 FULL = os.environ.get("PNEUMADRIVE_DOCS_FULL") == "1"
 STUDY_OUT = Path(os.environ.get("PNEUMADRIVE_STUDY_OUT", "out"))
 from pneumadrive.calibration.drive import DEFAULT_FREE, _value_and_unit

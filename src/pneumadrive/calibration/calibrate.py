@@ -136,6 +136,10 @@ def calibrate(recordings, *, bench=None, free=None, sensors="bench", validate=()
     from pneumadrive.params import Bench, default_bench
     from pneumadrive.sensing.sensors import SensorChain
 
+    if isinstance(recordings, (str, Path)) or hasattr(recordings, "kind"):
+        recordings = [recordings]  # one recording, not its characters
+    if isinstance(validate, (str, Path)) or hasattr(validate, "kind"):
+        validate = [validate]
     bench = default_bench() if bench is None else bench
     if not isinstance(bench, Bench):
         raise ParameterError(f"bench: expected a Bench, got {type(bench).__name__}")

@@ -123,7 +123,9 @@ def pack_model(bench: Bench, model: ControlModel) -> np.void:
     ControlModel or what :func:`pneumadrive.identify` returns.
     """
     from pneumadrive.control.model import as_control_model
+    from pneumadrive.errors import expect
 
+    expect(bench, Bench, "bench")
     model = as_control_model(model)
     c = bench.cylinder
     return MODEL.pack(

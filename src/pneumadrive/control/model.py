@@ -182,10 +182,10 @@ def as_control_model(model, *, name: str = "model") -> "ControlModel":
     Raises a TypeError naming ``name`` for anything else."""
     if isinstance(model, tuple) and len(model) == 2 and isinstance(model[0], ControlModel):
         return model[0]  # (model, data), as identify() returns them
-    if not isinstance(model, ControlModel):
-        raise TypeError(f"{name}: expected a ControlModel (or what pneumadrive.identify() "
-                        f"returns), got {type(model).__name__}")
-    return model
+    from pneumadrive.errors import expect
+
+    return expect(model, ControlModel, name,
+                  "a ControlModel (or what pneumadrive.identify() returns)")
 
 
 #: the least R^2 of a fit of the control model (the paper's Fig. 5 fits reach 0.96)
@@ -199,6 +199,9 @@ def identify(bench: Bench, *, allow_poor_fit: bool = False,
     A fit with R^2 below :data:`MIN_R2` (phi, psi+ or psi-) is refused with its figures,
     unless ``allow_poor_fit``: the laws would run on a model that is not the valve's (a
     spool with a lap, a measured map that is not q = phi(p) + psi(p) u)."""
+    from pneumadrive.errors import expect
+
+    expect(bench, Bench, "bench")
     data = sample_characteristic(bench, **sampling)
     model = fit_control_model(data, p_low=bench.supply.exhaust_pressure,
                               p_high=bench.supply.supply_pressure,

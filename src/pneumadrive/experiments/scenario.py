@@ -592,7 +592,13 @@ class Experiment:
 def run_scenario(scn: Scenario, *, compiled: bool = True, record_every: int = 1,
                  stream=None) -> Experiment:
     """Identify the control model, build the controller, simulate, measure (on the kept
-    samples: every ``record_every``-th, see :func:`pneumadrive.simulate`)."""
+    samples: every ``record_every``-th, see :func:`pneumadrive.simulate`). ``scn`` is a
+    Scenario, or a built-in scenario's name or a scenario file."""
+    if isinstance(scn, (str, Path)):
+        scn = load_scenario(scn)
+    from pneumadrive.errors import expect
+
+    expect(scn, Scenario, "scn", "a Scenario, a built-in scenario's name or a file")
     model, _ = identify(scn.bench, u_step=scn.identification.u_step,
                         n_p=scn.identification.pressures,
                         allow_poor_fit=scn.identification.allow_poor_fit)

@@ -31,6 +31,9 @@ def rest_pressures(bench: Bench) -> tuple[float, float, float]:
     force vanishes, S_P p_P - S_N p_N - F_ext = 0: the state a position loop settles
     to at rest, and the "rest pressures" the switching law starts from.
     """
+    from pneumadrive.errors import expect
+
+    expect(bench, Bench, "bench")
     q = characteristic(bench)
     lo, hi = bench.supply.exhaust_pressure, bench.supply.supply_pressure
     c = bench.cylinder

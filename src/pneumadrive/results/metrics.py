@@ -219,10 +219,11 @@ def compute_metrics(result: Result, options: MetricOptions | None = None) -> dic
     the trajectory never moves, the static ones and the drifts when no static phase is
     longer than the settling time; ``static_metrics_missing`` then says why.
     """
-    if not isinstance(result, Result):
-        raise TypeError(f"result: expected a pneumadrive Result, got {type(result).__name__}")
-    if options is not None and not isinstance(options, MetricOptions):
-        raise TypeError(f"options: expected MetricOptions, got {type(options).__name__}")
+    from pneumadrive.errors import expect
+
+    expect(result, Result, "result")
+    if options is not None:
+        expect(options, MetricOptions, "options")
     opt = options or MetricOptions()
     for name in ("y_d", "v_d"):
         if name not in result.signals:

@@ -67,6 +67,12 @@ def _time_grid(axes) -> None:
 def plot_drive(result: Result, bench: Bench, *, title: str = "") -> Figure:
     """Six panels of a drive run: position, velocity, pressures, valve commands and spools,
     the applied force against the stiction band of Eq. 13, and the friction mode."""
+    from pneumadrive.errors import expect
+    from pneumadrive.params import Bench as _Bench
+    from pneumadrive.results.result import Result as _Result
+
+    expect(result, _Result, "result")
+    expect(bench, _Bench, "bench")
     t = result.t
     fig = Figure(figsize=(10, 11))
     axes = fig.subplots(6, 1)  # one time axis: see _time_grid
@@ -128,6 +134,10 @@ def plot_experiment(result: Result, *, title: str = "", metrics: dict | None = N
 
     Visible slips in static phases are red lines; with ``metrics`` (of
     :func:`pneumadrive.compute_metrics`), runaways are marked on the error panel."""
+    from pneumadrive.errors import expect
+    from pneumadrive.results.result import Result as _Result
+
+    expect(result, _Result, "result")
     t = result.t
     if metrics is None:
         from pneumadrive.results.metrics import compute_metrics

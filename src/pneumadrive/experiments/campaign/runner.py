@@ -286,6 +286,10 @@ def plan(scenario, params: dict | None = None, *, seeds: int | Iterable[int] | N
     """Resolve a campaign: the design's points times the seeds, each a run."""
     from pneumadrive.experiments.scenario import Scenario, load_scenario
 
+    from pneumadrive.errors import expect
+
+    expect(scenario, (Scenario, str, Path), "scenario",
+           "a Scenario, a built-in scenario's name or a file")
     scn = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     params = dict(params or {})
     specs: list[Values | Distribution] = [parse_spec(k, v) for k, v in params.items()]
