@@ -11,7 +11,9 @@ writes (a typo in ``--out`` must not delete someone's documents).
 
 from __future__ import annotations
 
+import errno
 import os
+import re
 import shutil
 from pathlib import Path
 
@@ -61,6 +63,33 @@ def _foreign(folder: Path, depth: int = 1) -> list[str]:
     return out
 
 
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process: alive
+        return True
+    return True
+
+
+def remove_stale(path: Path) -> list[Path]:
+    """Remove the partial and set-aside folders of ``path`` left by processes that died
+    (a kill -9): ``.NAME.partial-PID``, ``.NAME.old-PID`` whose PID no longer runs."""
+    pattern = re.compile(rf"^\.{re.escape(path.name)}\.(partial|old)-(\d+)$")
+    removed = []
+    try:
+        entries = list(path.parent.iterdir())
+    except OSError:
+        return removed
+    for entry in entries:
+        m = pattern.match(entry.name)
+        if m and int(m.group(2)) != os.getpid() and not _alive(int(m.group(2))):
+            shutil.rmtree(entry, ignore_errors=True)
+            removed.append(entry)
+    return removed
+
+
 class OutputFolder:
     """``with OutputFolder(path, overwrite=...) as tmp:`` write into ``tmp``; on a clean
     exit the folder is renamed to ``path``; on an exception it is removed."""
@@ -88,32 +117,74 @@ class OutputFolder:
             if not overwrite:
                 raise ParameterError(f"{option} {text}: holds an earlier run; give another "
                                      "folder, or --overwrite to replace it whole")
+        self.overwrite = overwrite
+        self.option, self.text = option, text
         self.tmp = self.path.parent / f".{self.path.name}.partial-{os.getpid()}"
+        self._made: list[Path] = []  # the parent folders this one created
+
+    def __enter__(self) -> Path:
+        """Create the hidden partial folder (nothing is created before: a command refused
+        between its checks and its writing leaves nothing behind)."""
         try:
+            missing = [p for p in (self.path.parent, *self.path.parent.parents)
+                       if not p.exists()]
             self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._made = missing
+            remove_stale(self.path)
             if self.tmp.exists():
                 shutil.rmtree(self.tmp)
             self.tmp.mkdir()
         except OSError as exc:
-            raise ParameterError(f"{option} {text}: cannot be written "
+            raise ParameterError(f"{self.option} {self.text}: cannot be written "
                                  f"({exc.strerror or exc})") from None
-
-    def __enter__(self) -> Path:
         return self.tmp
 
     def __exit__(self, kind, value, tb) -> None:
         if kind is None:
-            self.commit()
-        else:
-            shutil.rmtree(self.tmp, ignore_errors=True)
+            try:
+                self.commit()
+                return
+            except BaseException:
+                self._discard()
+                raise
+        self._discard()
+
+    def _discard(self) -> None:
+        shutil.rmtree(self.tmp, ignore_errors=True)
+        for folder in self._made:  # innermost first
+            try:
+                folder.rmdir()
+            except OSError:
+                break
 
     def commit(self) -> None:
-        """Put the written folder in place (replacing an earlier run's whole)."""
+        """Put the written folder in place, checking again at that moment: a folder that
+        another command filled while this one ran is never replaced without
+        ``overwrite``, and one holding foreign files never."""
+        if not self.overwrite:
+            try:
+                # a rename onto a folder that is not empty fails: the check and the
+                # putting in place are one step, whatever else runs
+                os.rename(self.tmp, self.path)
+            except OSError as exc:
+                if exc.errno in (errno.ENOTEMPTY, errno.EEXIST, errno.ENOTDIR):
+                    raise ParameterError(
+                        f"{self.option} {self.text}: was filled by another command while "
+                        "this one ran; nothing of it was replaced (--overwrite to replace "
+                        "it)") from None
+                raise
+            self._made = []
+            return
         old = None
         if self.path.exists():
+            foreign = _foreign(self.path) if self.path.is_dir() else [self.path.name]
+            if foreign:
+                raise ParameterError(f"{self.option} {self.text}: now holds files pneumadrive "
+                                     f"did not write ({', '.join(foreign[:3])}); not replaced")
             old = self.path.parent / f".{self.path.name}.old-{os.getpid()}"
             os.replace(self.path, old)
         os.replace(self.tmp, self.path)
+        self._made = []
         if old is not None:
             shutil.rmtree(old, ignore_errors=True)
 

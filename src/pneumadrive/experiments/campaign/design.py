@@ -104,6 +104,29 @@ class Distribution:
 _DIST = re.compile(r"^\s*(\w+)\s*\((.*)\)\s*$")
 
 
+def max_runs() -> int:
+    """The most runs a campaign may have: 100 000 (about 40 minutes of paper-fig10 on two
+    cores), or ``PNEUMADRIVE_MAX_RUNS``."""
+    import os
+
+    text = os.environ.get("PNEUMADRIVE_MAX_RUNS", "100000")
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise ParameterError(f"PNEUMADRIVE_MAX_RUNS = {text!r}: expected an integer >= 1")
+    return value
+
+
+def too_many(what: str, n: int) -> None:
+    """Refuse ``n`` runs (or points) above :func:`max_runs`, before anything is allocated."""
+    limit = max_runs()
+    if n > limit:
+        raise ParameterError(f"{what}: {n} runs, more than the limit of {limit} (set "
+                             "PNEUMADRIVE_MAX_RUNS to raise it)")
+
+
 def parse_spec(name: str, spec) -> Values | Distribution:
     """Parse one ``NAME=SPEC`` (see the module's doc)."""
     if not isinstance(spec, str):
@@ -143,6 +166,7 @@ def parse_spec(name: str, spec) -> Values | Distribution:
         if ua is None or ub is None or n < 1 or (ua and ub and ua != ub):
             raise ParameterError(f"--set {name}={spec}: a range is start:stop:count, numbers "
                                  "with one unit and a count >= 1")
+        too_many(f"--set {name}={spec}", n)
         unit = ua or ub
         grid = np.linspace(a, b, n)
         if isinstance(a, int) and isinstance(b, int) and not unit and np.all(grid == np.round(grid)):
@@ -179,10 +203,15 @@ def design_points(specs: list[Values | Distribution], *, design: str = "grid",
             raise ParameterError(f"--set {dists[0]}: a distribution needs --design random or lhs")
         if samples is not None:
             raise ParameterError("--samples: only with --design random or lhs")
+        too_many("--set", math.prod(len(s.values) for s in specs))
         combos = itertools.product(*(s.values for s in specs)) if specs else [()]
         return [Point(tuple(zip(names, c))) for c in combos]
-    if samples is None or samples < 1:
-        raise ParameterError(f"--samples: required (>= 1) with --design {design}")
+    if (samples is None or isinstance(samples, bool) or not isinstance(samples, int)
+            or samples < 1):
+        raise ParameterError(f"--samples: required (an integer >= 1) with --design {design}")
+    too_many(f"--samples {samples}", samples)
+    if isinstance(design_seed, bool) or not isinstance(design_seed, int) or design_seed < 0:
+        raise ParameterError(f"--design-seed = {design_seed!r}: must be an integer >= 0")
     rng = np.random.Generator(np.random.PCG64(design_seed))
     if design == "lhs":
         from scipy.stats import qmc

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import sys
 import time
 from collections.abc import Iterable
@@ -24,8 +25,11 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
+import numpy as np
+
 from pneumadrive.errors import ParameterError, SimulationError
-from pneumadrive.experiments.campaign.design import Distribution, Values, design_points, parse_spec, si_value
+from pneumadrive.experiments.campaign.design import (Distribution, Values, design_points, parse_spec,
+                                                    si_value, too_many)
 from pneumadrive.experiments.campaign.store import Store, read_runs, write_atomic
 
 
@@ -114,6 +118,24 @@ def flat_metrics(metrics: dict) -> dict:
         elif isinstance(value, (int, float)) or value is None:
             out[key] = value
     return out
+
+
+def _die_with_parent(parent: int) -> None:
+    """A local worker's initializer: the kernel kills it when its parent dies, even by
+    kill -9 (Linux's PR_SET_PDEATHSIG; elsewhere the pool's own shutdown only)."""
+    import os
+    import signal
+
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent:  # the parent died before the line above
+        os._exit(1)
 
 
 def _run_chunk_in_worker(data_json: str, tasks: list[Task],
@@ -217,7 +239,10 @@ def _execute(data_json: str, chunks: list[list[Task]], *, workers: int,
 
     # fork: the workers start with the parent's imports and compiled kernels
     context = multiprocessing.get_context("fork" if sys.platform != "win32" else "spawn")
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
+    import os
+
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=context,
+                               initializer=_die_with_parent, initargs=(os.getpid(),))
     try:
         futures = [pool.submit(_run_chunk_in_worker, data_json, chunk, series_dir)
                    for chunk in chunks]
@@ -258,6 +283,26 @@ def _on_dask(data_json: str, chunks: list[list[Task]], scheduler: str,
             cluster.close()
 
 
+_ADDRESS = re.compile(r"^(?:(?:tcp|tls|inproc|ucx|ws|wss)://)?[A-Za-z0-9._\-\[\]:]+:\d{1,5}$")
+
+
+def check_scheduler(scheduler) -> None:
+    """Refuse a ``--scheduler`` that cannot name a scheduler, before anything is written:
+    ``local:N`` with N >= 1, or an address ``[tcp://]HOST:PORT``."""
+    if scheduler is None:
+        return
+    if not isinstance(scheduler, str):
+        raise ParameterError(f"--scheduler = {scheduler!r}: expected local:N or HOST:PORT")
+    if scheduler.startswith("local:"):
+        text = scheduler.split(":", 1)[1]
+        if not (text.isdigit() and int(text) >= 1):
+            raise ParameterError(f"--scheduler {scheduler}: local:N with N >= 1 workers")
+        return
+    if not _ADDRESS.match(scheduler):
+        raise ParameterError(f"--scheduler {scheduler}: not a scheduler's address; expected "
+                             "local:N or [tcp://]HOST:PORT")
+
+
 @dataclass(frozen=True)
 class Campaign:
     """A campaign resolved: the scenario's data, the design's points and the seeds."""
@@ -281,6 +326,12 @@ class Campaign:
                 "runs": len(self.tasks)}
 
 
+def _seed(value) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise ParameterError(f"--seeds: {value!r} is not a seed (an integer >= 0)")
+    return int(value)
+
+
 def plan(scenario, params: dict | None = None, *, seeds: int | Iterable[int] | None = None,
          design: str = "grid", samples: int | None = None, design_seed: int = 0) -> Campaign:
     """Resolve a campaign: the design's points times the seeds, each a run."""
@@ -299,15 +350,33 @@ def plan(scenario, params: dict | None = None, *, seeds: int | Iterable[int] | N
     else:
         if scn.sensors.ideal:
             raise ParameterError("--seeds: the scenario's sensors are ideal (no noise to seed)")
+        if isinstance(seeds, bool):
+            raise ParameterError(f"--seeds = {seeds!r}: expected an integer >= 1 or a list")
         if isinstance(seeds, int):
             if seeds < 1:
                 raise ParameterError(f"--seeds = {seeds}: must be >= 1")
+            too_many(f"--seeds {seeds}", seeds)
             seed_list = tuple(scn.sensors.seed + i for i in range(seeds))
         else:
-            seed_list = tuple(int(s) for s in seeds)
-    # every point checked once before anything runs: a bad name or value stops here
-    for point in points[:1]:
-        scn.replace(**point.as_dict())
+            try:
+                seed_list = tuple(_seed(s) for s in seeds)
+            except TypeError:
+                raise ParameterError(f"--seeds = {seeds!r}: expected an integer >= 1 or a "
+                                     "list of integers") from None
+            if not seed_list:
+                raise ParameterError("--seeds: an empty list")
+    too_many("the campaign", len(points) * len(seed_list))
+    # every value of every parameter checked before anything runs (each alone: a bad
+    # name, unit or value stops here, not as a failed row)
+    checked = set()
+    for point in points:
+        for name, value in point.changes:
+            key = (name, repr(value))
+            if key not in checked:
+                checked.add(key)
+                scn.replace(**{name: value})
+    if points and points[0].changes:
+        scn.replace(**points[0].as_dict())
     tasks = tuple(Task(i * len(seed_list) + j, seed, point.changes)
                   for i, point in enumerate(points) for j, seed in enumerate(seed_list))
     data = scn.to_dict()
@@ -352,7 +421,13 @@ def sweep(scenario, params: dict | None = None, *, seeds: int | Iterable[int] | 
         workers = os.cpu_count() or 1
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ParameterError(f"--workers = {workers!r}: must be an integer >= 1")
+    check_scheduler(scheduler)
+    from pneumadrive.engine.simulate import memory_limit
+
+    memory_limit()  # a bad PNEUMADRIVE_MEMORY_LIMIT stops here, not as every run failed
     folder = Path(out) if out is not None else None
+    if folder is not None:
+        check_folder(folder, resume)
     if keep_series and folder is None:
         raise ParameterError("--keep-series: needs --out (the series go to OUT/series/)")
     series_dir = None
@@ -386,12 +461,45 @@ def sweep(scenario, params: dict | None = None, *, seeds: int | Iterable[int] | 
     return table
 
 
+#: what a campaign's folder holds (anything else is someone else's)
+CAMPAIGN_FILES = {"campaign.json", "runs.jsonl", "runs.csv", "runs.parquet", "summary.csv",
+                  "figures", "series"}
+
+
+def check_folder(folder: Path, resume: bool) -> None:
+    """Refuse a campaign folder before anything is written: a file, a folder of other
+    files (a campaign writes campaign.json before anything else), a resume of nothing."""
+    if folder.exists() and not folder.is_dir():
+        raise ParameterError(f"--out {folder}: is a file, not a folder")
+    meta = folder / "campaign.json"
+    if resume and not meta.is_file():
+        raise ParameterError(f"--resume: {folder} holds no campaign to resume")
+    if folder.is_dir() and not meta.exists():
+        entries = sorted(e.name for e in folder.iterdir())
+        if entries:
+            raise ParameterError(
+                f"--out {folder}: holds files and no campaign.json ({', '.join(entries[:3])}"
+                f"{' ...' if len(entries) > 3 else ''}); give a folder of its own")
+    if meta.exists():
+        foreign = sorted(e.name for e in folder.iterdir() if e.name not in CAMPAIGN_FILES
+                         and not e.name.startswith("."))
+        if foreign:
+            raise ParameterError(f"--out {folder}: holds files a campaign does not write "
+                                 f"({', '.join(foreign[:3])}); give a folder of its own")
+
+
 def _open_folder(folder: Path, campaign: Campaign, resume: bool) -> dict[int, dict]:
-    folder.mkdir(parents=True, exist_ok=True)
+    check_folder(folder, resume)
     described = campaign.describe()
     meta = folder / "campaign.json"
     if meta.exists():
-        old = json.loads(meta.read_text(encoding="utf-8"))
+        try:
+            old = json.loads(meta.read_text(encoding="utf-8"))
+        except (ValueError, UnicodeDecodeError, OSError):
+            raise ParameterError(f"--out {folder}: its campaign.json is damaged (not a "
+                                 "campaign's JSON); run the campaign in another folder") from None
+        if not isinstance(old, dict):
+            raise ParameterError(f"--out {folder}: its campaign.json is not a campaign's")
         same = {k: v for k, v in old.items() if k != "pneumadrive"} == {
             k: v for k, v in json.loads(json.dumps(described)).items() if k != "pneumadrive"}
         if not resume:
@@ -402,8 +510,7 @@ def _open_folder(folder: Path, campaign: Campaign, resume: bool) -> dict[int, di
                                  "differs); --resume needs the same command")
         return {run: row for run, row in read_runs(folder).items()
                 if run < len(campaign.tasks)}
-    if resume:
-        raise ParameterError(f"--resume: {folder} holds no campaign to resume")
+    folder.mkdir(parents=True, exist_ok=True)
     write_atomic(meta, lambda p: p.write_text(json.dumps(described, indent=2) + "\n",
                                               encoding="utf-8"))
     return {}

@@ -13,6 +13,8 @@ import json
 import os
 from pathlib import Path
 
+from pneumadrive.errors import ParameterError
+
 from pneumadrive.io.outfolder import write_atomic  # noqa: F401  (the campaign's files, one way)
 
 STORE = "runs.jsonl"
@@ -32,7 +34,12 @@ def read_runs(folder: Path) -> dict[int, dict]:
                 row = json.loads(line)
             except json.JSONDecodeError:
                 break
-            runs[int(row["run"])] = row
+            if not (isinstance(row, dict) and isinstance(row.get("run"), int)
+                    and not isinstance(row.get("run"), bool) and row["run"] >= 0):
+                raise ParameterError(f"{path}: line {len(runs) + 1} is not a stored run (no "
+                                     "integer \"run\"); the campaign's store is damaged: "
+                                     "run it again in another folder")
+            runs[row["run"]] = row
     return runs
 
 

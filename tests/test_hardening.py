@@ -1,0 +1,166 @@
+"""Campaigns and output folders as careful as ``run``: nothing lost in a race, nothing
+left on a refusal, every option checked before anything is written, every worker gone
+with its parent."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from pneumadrive.cli.commands import main
+
+
+def _cli() -> list[str]:
+    exe = shutil.which("pneumadrive", path=str(Path(sys.executable).parent))
+    return [exe] if exe else [sys.executable, "-m", "pneumadrive"]
+
+
+def _refused(capsys, argv, fragment):
+    assert main(argv) == 2, argv
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("pneumadrive: error: "), err
+    assert fragment in err, err
+
+
+@pytest.mark.parametrize("argv, fragment", [
+    (["--seeds", "10000000"], "10000000 runs, more than the limit of 100000"),
+    (["--set", "friction.stribeck_constant=80:200:10000000"], "more than the limit"),
+    (["--set", "friction.stribeck_constant=uniform(80,200)", "--design", "random",
+      "--samples", "2", "--design-seed", "-1"], "--design-seed = -1: must be an integer >= 0"),
+    (["--seeds", "2", "--scheduler", "bogus!!::address"], "not a scheduler's address"),
+    (["--seeds", "2", "--scheduler", "local:0"], "local:N with N >= 1"),
+    (["--seeds", "2", "--scheduler", "local:-3"], "local:N with N >= 1"),
+    (["--seeds", "2", "--set", "load.mass=17 kg,-5 kg"], "load.mass = -5 kg"),
+])
+def test_a_bad_campaign_is_refused_before_anything_is_written(argv, fragment, tmp_path,
+                                                               capsys):
+    _refused(capsys, ["sweep", "paper-fig10", *argv, "--out", str(tmp_path / "c")], fragment)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_run_limit_is_the_environments(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("PNEUMADRIVE_MAX_RUNS", "3")
+    _refused(capsys, ["sweep", "paper-fig10", "--seeds", "4", "--out", str(tmp_path / "c")],
+             "4 runs, more than the limit of 3 (set PNEUMADRIVE_MAX_RUNS")
+    monkeypatch.setenv("PNEUMADRIVE_MAX_RUNS", "abc")
+    _refused(capsys, ["sweep", "paper-fig10", "--seeds", "4", "--out", str(tmp_path / "c")],
+             "PNEUMADRIVE_MAX_RUNS = 'abc'")
+    monkeypatch.delenv("PNEUMADRIVE_MAX_RUNS")
+    monkeypatch.setenv("PNEUMADRIVE_MEMORY_LIMIT", "abc")
+    _refused(capsys, ["sweep", "paper-fig10", "--seeds", "2", "--out", str(tmp_path / "c")],
+             "PNEUMADRIVE_MEMORY_LIMIT = 'abc'")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_campaign_never_writes_over_someone_elses_files(tmp_path, capsys):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "runs.csv").write_text("my own table\n")
+    (mine / "summary.csv").write_text("my own summary\n")
+    _refused(capsys, ["sweep", "paper-fig10", "--seeds", "2", "--out", str(mine)],
+             "holds files and no campaign.json (runs.csv, summary.csv)")
+    assert (mine / "runs.csv").read_text() == "my own table\n"
+    a_file = tmp_path / "a-file"
+    a_file.write_text("x")
+    _refused(capsys, ["sweep", "paper-fig10", "--out", str(a_file)], "is a file, not a folder")
+    _refused(capsys, ["sweep", "paper-fig10", "--resume", "--out", str(tmp_path / "none")],
+             "holds no campaign to resume")
+    assert not (tmp_path / "none").exists()
+
+
+def test_resume_over_a_damaged_store_is_one_line(tmp_path, capsys):
+    out = tmp_path / "c"
+    assert main(["sweep", "paper-fig10", "--seeds", "2", "--out", str(out)]) == 0
+    capsys.readouterr()
+    store = out / "runs.jsonl"
+    store.write_text('{"seed": 3}\n', encoding="utf-8")
+    _refused(capsys, ["sweep", "paper-fig10", "--seeds", "2", "--resume", "--out", str(out)],
+             "line 1 is not a stored run")
+    (out / "campaign.json").write_text('{"scenario": ', encoding="utf-8")
+    _refused(capsys, ["sweep", "paper-fig10", "--seeds", "2", "--resume", "--out", str(out)],
+             "its campaign.json is damaged")
+
+
+def test_a_refused_command_leaves_nothing_and_stale_partials_go(tmp_path, capsys):
+    from pneumadrive.io.outfolder import OutputFolder
+
+    bad = tmp_path / "bad.csv"
+    bad.write_text("u_V,p_Pa,qm_kg_s\n0,1e5,0\n")
+    assert main(["identify", "--map", str(bad), "--out", str(tmp_path / "deep" / "id")]) == 2
+    capsys.readouterr()
+    assert [p.name for p in tmp_path.iterdir()] == ["bad.csv"]  # no folder, no partial
+    # a partial of a dead process (kill -9) is removed by the next command there
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True).stdout.strip()
+    stale = tmp_path / f".out.partial-{dead}"
+    stale.mkdir()
+    (stale / "timeseries.csv").write_text("half\n")
+    with OutputFolder(tmp_path / "out") as tmp:
+        (tmp / "metrics.json").write_text("{}")
+    assert not stale.exists() and (tmp_path / "out" / "metrics.json").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.csv", "out"]
+
+
+@pytest.mark.subprocess
+def test_two_runs_into_one_folder_exactly_one_wins(tmp_path):
+    """Started together: one succeeds, the other exits 2 and replaces nothing."""
+    out = tmp_path / "same"
+    procs = [subprocess.Popen([*_cli(), "run", "paper-fig10", "--out", str(out),
+                               "--sensors", sensors], stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+             for sensors in ("ideal", "bench")]
+    results = [(p.wait(timeout=600), p.stderr.read()) for p in procs]
+    codes = sorted(code for code, _ in results)
+    assert codes == [0, 2], results
+    loser = next(err for code, err in results if code == 2)
+    assert "was filled by another command while this one ran" in loser
+    winner = ("ideal", "bench")[[code for code, _ in results].index(0)]
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert (metrics["max_dynamic_error_m"] == metrics["max_dynamic_error_measured_m"]) \
+        == (winner == "ideal")  # the winner's own run, whole
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["same"]
+
+
+@pytest.mark.subprocess
+def test_kill_9_of_a_sweep_takes_its_workers_and_resume_finishes_it(tmp_path):
+    out = tmp_path / "killed"
+    cmd = [*_cli(), "sweep", "paper-fig10", "--seeds", "300", "--workers", "2"]
+    proc = subprocess.Popen([*cmd, "--out", str(out)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    children: list[int] = []
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(children) < 2:
+        time.sleep(0.2)
+        found = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True,
+                               text=True).stdout.split()
+        children = [int(c) for c in found]
+    assert len(children) >= 2, "the pool never started"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    time.sleep(5)
+    alive = [c for c in children if _alive(c)]
+    assert not alive, f"workers left alive after their parent's kill -9: {alive}"
+    assert subprocess.run([*cmd, "--resume", "--out", str(out)], capture_output=True
+                          ).returncode == 0
+    whole = tmp_path / "whole"
+    assert subprocess.run([*cmd, "--out", str(whole)], capture_output=True).returncode == 0
+    assert (out / "runs.csv").read_bytes() == (whole / "runs.csv").read_bytes()
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:  # a zombie is dead
+        return Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
+    except OSError:
+        return False
