@@ -35,10 +35,20 @@ def test_specs_values_lists_ranges_and_units():
     d = parse_spec("x", "normal(126 N, 10 N, 100 N, 150 N)")
     assert d == Distribution("x", "normal", 126.0, 10.0, "N", 100.0, 150.0)
     for bad, match in (("normal(1)", "normal\\(a,b\\)"), ("uniform(2,1)", "a < b"),
-                       ("gamma(1,2)", "unknown distribution"), ("1 parsec", "unknown unit"),
+                       ("gamma(1,2)", "unknown distribution"),
+                       ("1 psi:2 psi:3", "one unit of the built-in table"),
+                       ("normal(126 N,1 N,1000 N,2000 N)", "the bounds hold a probability of 0"),
                        ("1:2:0", "start:stop:count"), ("lognormal(-1,1)", "median > 0")):
         with pytest.raises(pn.ParameterError, match=match):
             parse_spec("x", bad)
+    # a unit the built-in table lacks goes to the scenario as written, as a bench file's
+    assert parse_spec("x", "6 barg,101.5 psi").values == ("6 barg", "101.5 psi")
+    from pneumadrive.experiments.campaign.runner import plan
+
+    points = plan("paper-fig10", {"supply.supply_pressure": "6 barg,101.5 psi"}).tasks
+    assert len(points) == 2
+    with pytest.raises(pn.ParameterError, match="cannot read 'parsec' as a unit of N"):
+        plan("paper-fig10", {"friction.static_force_pos": "1 parsec"})
 
 
 def test_random_and_lhs_designs_are_reproducible_and_stratified():
@@ -101,10 +111,14 @@ def test_a_dask_local_cluster_gives_the_same_table(small):
 
 
 def test_a_failed_run_is_recorded_and_the_campaign_goes_on():
-    table = sweep("paper-fig10", {"load.mass": "17,-1"}, workers=1)
+    """A run that fails as it runs (here LuGre's stiff bristle at one Runge-Kutta step a
+    sample) is a row with its one-line error; a bad value is refused before any run."""
+    table = sweep("paper-fig10", {"friction.model": "stick,lugre"}, workers=1)
     assert table["status"][0] == "ok"
-    assert table["status"][1].startswith("load.mass = -1 kg: outside the allowed range")
+    assert "at t = " in table["status"][1] and "\n" not in table["status"][1]
     assert math.isnan(table["max_dynamic_error_m"][1])
+    with pytest.raises(pn.ParameterError, match="load.mass = -1 kg: outside the allowed"):
+        sweep("paper-fig10", {"load.mass": "17,-1"}, workers=1)
 
 
 def test_the_store_drops_a_line_cut_by_a_kill(tmp_path):

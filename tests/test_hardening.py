@@ -164,3 +164,45 @@ def _alive(pid: int) -> bool:
         return Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
     except OSError:
         return False
+
+
+def test_what_the_kept_samples_cannot_measure_is_refused(tmp_path, capsys):
+    """--record-every 40000 gave 0 slips and a false reason; now refused, with the most
+    this scenario's metrics allow (at least 5 kept samples in the settling time)."""
+    _refused(capsys, ["run", "paper-fig10", "--record-every", "40000", "--out",
+                      str(tmp_path / "r")], "at most 100 here")
+    import pneumadrive as pn
+
+    with pytest.raises(pn.ParameterError, match="record_every = 101: keeps one sample every"):
+        pn.run_scenario("paper-fig10", record_every=101)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_fault_after_the_run_and_numpy_scalars(tmp_path, capsys):
+    import numpy as np
+
+    import pneumadrive as pn
+
+    _refused(capsys, ["run", "paper-fig10", "--set", "faults.case=position stuck",
+                      "--set", "faults.start=50 s", "--out", str(tmp_path / "f")],
+             "faults[0].start = 50 s: at or after the run's end (trajectory.end = 40 s)")
+    scn = pn.load_scenario("paper-fig10").replace(
+        **{"simulation.sample_time": np.float32(0.002)})
+    assert scn.sample_time == float(np.float32(0.002))
+    r = pn.simulate(pn.default_bench(), np.zeros((50, 2)), sample_time=np.float64(1e-3),
+                    substeps=np.int64(2))
+    assert type(r.sample_time) is float and r.t.size == 51  # 50 commands, 51 samples
+
+
+def test_lugre_too_stiff_for_the_step_names_the_bristle_and_the_substeps():
+    """All 20 LuGre runs of a sweep failed with a message naming neither the bristle nor
+    the substeps that resolve it; substeps = 3 (what the message asks) runs."""
+    import pneumadrive as pn
+
+    table = pn.sweep("paper-fig10", {"friction.model": "lugre"}, workers=1)
+    status = table["status"][0]
+    assert "LuGre's bristle" in status and "friction.bristle_stiffness" in status
+    need = int(status.split("give substeps >= ")[1].split()[0])
+    ok = pn.sweep("paper-fig10", {"friction.model": "lugre", "simulation.substeps": need},
+                  workers=1)
+    assert list(ok["status"]) == ["ok"]

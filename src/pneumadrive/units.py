@@ -72,7 +72,9 @@ def parse_quantity(field: str, value: object, unit: str, *,
     """
     if isinstance(value, bool):
         raise ParameterError(f"{field} = {value!r}: expected a number in {unit}, not a boolean")
-    if isinstance(value, (int, float)):
+    import numbers
+
+    if isinstance(value, numbers.Real):  # int, float and NumPy's scalars (np.float32 ...)
         number = float(value)
     elif isinstance(value, str):
         m = _NUMBER.match(value)

@@ -260,6 +260,9 @@ def _run(args, figures, ahead) -> int:
     if args.seeds > 1 and scn.sensors.ideal:
         raise ParameterError("--seeds: the scenario's sensors are ideal (no noise to seed)")
     formats = _formats(args.format)
+    from pneumadrive.experiments.scenario import check_record_every
+
+    check_record_every(scn, args.record_every)
     folder = OutputFolder(args.out, overwrite=args.overwrite)  # checked before running
     with folder as tmp:
         print(f"running {scn.name} ({scn.trajectory.end:g} s simulated)...", file=sys.stderr)

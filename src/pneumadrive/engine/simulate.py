@@ -68,6 +68,14 @@ def status_message(status: int, bench: Bench, sample_time: float, substeps: int)
     poles = [("the valves' spool dynamics (valve.bandwidth)", 2.0 * math.pi * bench.valve.bandwidth),
              ("the air spring on the carriage (load.mass, the dead volumes)",
               math.sqrt(spring / bench.load.mass))]
+    fr = bench.friction
+    if fr.model == "lugre":  # the bristle, sliding: dz/dt = v - sigma0 |v| z / g(v)
+        o = fr.options
+        speed = 0.5  # [m/s], the paper's moves' peak speed
+        poles.append((f"LuGre's bristle sliding at {speed:g} m/s "
+                      "(friction.bristle_stiffness)",
+                      o.bristle_stiffness * speed / min(fr.coulomb_force_pos,
+                                                        fr.coulomb_force_neg)))
     name, pole = max(poles, key=lambda p: p[1])
     if h * pole < RK4_LIMIT:
         return text
@@ -178,9 +186,14 @@ def check_run(bench, sample_time, substeps) -> None:
     """The checks every run of the plant makes of its bench, sample time and step."""
     if not isinstance(bench, Bench):
         raise ParameterError(f"bench: expected a Bench, got {type(bench).__name__}")
-    if not (isinstance(sample_time, (int, float)) and 0.0 < sample_time <= 0.1):
+    import numbers
+
+    if isinstance(sample_time, bool) or not isinstance(sample_time, numbers.Real):
+        raise ParameterError(f"sample_time = {sample_time!r}: expected a number of seconds")
+    if not 0.0 < float(sample_time) <= 0.1:
         raise ParameterError(f"sample_time = {sample_time!r} s: allowed range (0, 0.1] s")
-    if isinstance(substeps, bool) or not isinstance(substeps, int) or not 1 <= substeps <= 10_000:
+    if (isinstance(substeps, bool) or not isinstance(substeps, numbers.Integral)
+            or not 1 <= substeps <= 10_000):
         raise ParameterError(f"substeps = {substeps!r}: expected an integer in [1, 10000]")
 
 
@@ -270,6 +283,7 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
         Bad input. SimulationError: the state went non-finite or non-physical.
     """
     check_run(bench, sample_time, substeps)
+    sample_time, substeps = float(sample_time), int(substeps)  # NumPy scalars: plain ones
     if (isinstance(record_every, bool) or not isinstance(record_every, (int, np.integer))
             or not 1 <= record_every <= 10**6):
         raise ParameterError(f"record_every = {record_every!r}: expected an integer in "

@@ -68,6 +68,7 @@ class Drive:
                  initial: InitialState | None = None, samples: int | None = None,
                  max_events: int = 100_000):
         check_run(bench, sample_time, substeps)
+        sample_time, substeps = float(sample_time), int(substeps)
         if samples is not None and (isinstance(samples, bool) or not isinstance(samples, int)
                                     or samples < 1):
             raise ParameterError(f"samples = {samples!r}: expected an integer >= 1")

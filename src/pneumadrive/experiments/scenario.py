@@ -300,6 +300,10 @@ class Scenario:
                 and self.name not in (".", "..")):
             raise ParameterError(f"name = {self.name!r}: expected a plain name of letters, "
                                  "digits, '.', '_' and '-' (it names the run's folder)")
+        import numbers
+
+        if isinstance(self.sample_time, numbers.Real) and not isinstance(self.sample_time, bool):
+            object.__setattr__(self, "sample_time", float(self.sample_time))  # np.float32 too
         if not (isinstance(self.sample_time, float) and 0.0 < self.sample_time <= 0.1):
             raise ParameterError(f"simulation.sample_time = {self.sample_time!r} s: allowed "
                                  "range (0, 0.1] s")
@@ -309,6 +313,12 @@ class Scenario:
                                  "integer in [1, 10000]")
         if not isinstance(self.controller, ControllerSpec):
             raise ParameterError("controller: expected a ControllerSpec")
+        end = getattr(self.trajectory, "end", None)
+        for i, fault in enumerate(getattr(self, "faults", ()) or ()):
+            start = getattr(fault, "start", None)
+            if end is not None and start is not None and start >= end:
+                raise ParameterError(f"faults[{i}].start = {start:g} s: at or after the run's "
+                                     f"end (trajectory.end = {end:g} s), so it never happens")
 
     # -- changes --
     def with_bench(self, bench: Bench) -> "Scenario":
@@ -589,6 +599,29 @@ class Experiment:
     metrics: dict
 
 
+#: the fewest kept samples within metrics.settling_time: the metrics find the static
+#: phases, and which slips fall in them, from the kept samples
+MIN_SAMPLES_SETTLING = 5
+
+
+def check_record_every(scn: Scenario, record_every) -> None:
+    """Refuse a ``record_every`` too coarse for the scenario's metrics: with fewer than
+    :data:`MIN_SAMPLES_SETTLING` kept samples in the settling time, the static phases (and
+    the slips and errors in them) cannot be found from the kept samples."""
+    import numbers
+
+    if isinstance(record_every, bool) or not isinstance(record_every, numbers.Integral):
+        return  # simulate's own check names it
+    most = max(1, int(scn.metrics.settling_time / (MIN_SAMPLES_SETTLING * scn.sample_time)
+                      + 1e-9))
+    if record_every > most:
+        raise ParameterError(
+            f"record_every = {record_every}: keeps one sample every "
+            f"{record_every * scn.sample_time:g} s, too coarse for the metrics (the static "
+            f"phases are found from the kept samples, at least {MIN_SAMPLES_SETTLING} in "
+            f"metrics.settling_time = {scn.metrics.settling_time:g} s); at most {most} here")
+
+
 def run_scenario(scn: Scenario, *, compiled: bool = True, record_every: int = 1,
                  stream=None) -> Experiment:
     """Identify the control model, build the controller, simulate, measure (on the kept
@@ -599,6 +632,7 @@ def run_scenario(scn: Scenario, *, compiled: bool = True, record_every: int = 1,
     from pneumadrive.errors import expect
 
     expect(scn, Scenario, "scn", "a Scenario, a built-in scenario's name or a file")
+    check_record_every(scn, record_every)
     model, _ = identify(scn.bench, u_step=scn.identification.u_step,
                         n_p=scn.identification.pressures,
                         allow_poor_fit=scn.identification.allow_poor_fit)

@@ -53,7 +53,9 @@ def _number(name: str, token: str):
         except ValueError:
             return value, ""
     if tail not in _SPELLED:
-        raise ParameterError(f"--set {name}: unknown unit {tail!r} in {token!r}")
+        # a unit of the scenario's own reading (pint's "101.5 psi", a gauge "6 barg"):
+        # the value goes to it as written, which names what is wrong with it
+        return text, None
     si, factor = _SPELLED[tail]
     return value * factor, si
 
@@ -87,18 +89,26 @@ class Distribution:
     lo: float = -math.inf
     hi: float = math.inf
 
-    def ppf(self, u: np.ndarray) -> np.ndarray:
-        """The quantile function, on the truncation's range of probabilities."""
+    def _frozen(self):
         from scipy import stats
 
         if self.kind == "uniform":
-            dist = stats.uniform(self.a, self.b - self.a)
-        elif self.kind == "normal":
-            dist = stats.norm(self.a, self.b)
-        else:
-            dist = stats.lognorm(self.b, scale=self.a)
+            return stats.uniform(self.a, self.b - self.a)
+        if self.kind == "normal":
+            return stats.norm(self.a, self.b)
+        return stats.lognorm(self.b, scale=self.a)
+
+    def mass(self) -> float:
+        """The probability the bounds [lo, hi] hold."""
+        dist = self._frozen()
+        return float(dist.cdf(self.hi) - dist.cdf(self.lo))
+
+    def ppf(self, u: np.ndarray) -> np.ndarray:
+        """The quantile function, on the truncation's range of probabilities (kept inside
+        the bounds where the tail's round-off would step out)."""
+        dist = self._frozen()
         c_lo, c_hi = dist.cdf(self.lo), dist.cdf(self.hi)
-        return dist.ppf(c_lo + u * (c_hi - c_lo))
+        return np.clip(dist.ppf(c_lo + u * (c_hi - c_lo)), self.lo, self.hi)
 
 
 _DIST = re.compile(r"^\s*(\w+)\s*\((.*)\)\s*$")
@@ -152,7 +162,12 @@ def parse_spec(name: str, spec) -> Values | Distribution:
             raise ParameterError(f"--set {name}={spec}: lognormal needs a median > 0")
         if not lo < hi:
             raise ParameterError(f"--set {name}={spec}: bounds need lo < hi")
-        return Distribution(name, kind, a, b, units.pop() if units else "", lo, hi)
+        dist = Distribution(name, kind, a, b, units.pop() if units else "", lo, hi)
+        mass = dist.mass()
+        if not mass > 1e-9:
+            raise ParameterError(f"--set {name}={spec}: the bounds hold a probability of "
+                                 f"{mass:.2g} of {kind}({a:g}, {b:g}) (SI): nothing to draw")
+        return dist
     if m:
         raise ParameterError(f"--set {name}={spec}: unknown distribution {m.group(1)!r}; "
                              f"one of {DISTRIBUTIONS}")
@@ -165,7 +180,8 @@ def parse_spec(name: str, spec) -> Values | Distribution:
             n = 0
         if ua is None or ub is None or n < 1 or (ua and ub and ua != ub):
             raise ParameterError(f"--set {name}={spec}: a range is start:stop:count, numbers "
-                                 "with one unit and a count >= 1")
+                                 "with one unit of the built-in table (e.g. bar, mm, N) and a "
+                                 "count >= 1")
         too_many(f"--set {name}={spec}", n)
         unit = ua or ub
         grid = np.linspace(a, b, n)

@@ -430,15 +430,15 @@ def sweep(scenario, params: dict | None = None, *, seeds: int | Iterable[int] | 
         check_folder(folder, resume)
     if keep_series and folder is None:
         raise ParameterError("--keep-series: needs --out (the series go to OUT/series/)")
-    series_dir = None
-    if keep_series:
-        series_dir = str((folder / "series").resolve())
-        Path(series_dir).mkdir(parents=True, exist_ok=True)
     done: dict[int, dict] = {}
     store = None
     if folder is not None:
         done = _open_folder(folder, campaign, resume)
         store = Store(folder)
+    series_dir = None
+    if keep_series:
+        series_dir = str((folder / "series").resolve())
+        Path(series_dir).mkdir(parents=True, exist_ok=True)
     todo = [t for t in campaign.tasks if t.run not in done]
     rows = dict(done)
     data_json = json.dumps(campaign.scenario, sort_keys=True)
