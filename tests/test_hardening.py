@@ -183,9 +183,15 @@ def test_a_fault_after_the_run_and_numpy_scalars(tmp_path, capsys):
 
     import pneumadrive as pn
 
-    _refused(capsys, ["run", "paper-fig10", "--set", "faults.case=position stuck",
-                      "--set", "faults.start=50 s", "--out", str(tmp_path / "f")],
-             "faults[0].start = 50 s: at or after the run's end (trajectory.end = 40 s)")
+    # a fault after the run's end (a sweep over trajectory.end may make one) acts on
+    # nothing: the metrics say so, and the summary line too (it failed on None)
+    assert main(["run", "paper-fig10", "--set", "faults.case=position stuck",
+                 "--set", "faults.start=50 s", "--out", str(tmp_path / "f")]) == 0
+    out = capsys.readouterr().out
+    assert "1 fault(s), none acting: the first fault starts at 50 s, after the run's end" in out
+    metrics = json.loads((tmp_path / "f" / "metrics.json").read_text())
+    assert metrics["max_error_after_fault_m"] is None and "after the run's end" in \
+        metrics["faults_missing"]
     scn = pn.load_scenario("paper-fig10").replace(
         **{"simulation.sample_time": np.float32(0.002)})
     assert scn.sample_time == float(np.float32(0.002))
@@ -206,3 +212,66 @@ def test_lugre_too_stiff_for_the_step_names_the_bristle_and_the_substeps():
     ok = pn.sweep("paper-fig10", {"friction.model": "lugre", "simulation.substeps": need},
                   workers=1)
     assert list(ok["status"]) == ["ok"]
+
+
+def test_the_python_api_names_what_is_wrong():
+    """Each case raises one of the package's errors, in one line naming the argument."""
+    import numpy as np
+
+    import pneumadrive as pn
+
+    bench = pn.default_bench()
+    drive = pn.Drive(bench, samples=20)
+    drive.reset()
+    other = pn.Drive(bench, samples=20)
+    other.reset()
+    r = pn.simulate(bench, np.zeros((10, 2)))
+    damaged = drive.get_state()
+    import dataclasses
+
+    cases = [
+        (lambda: drive.step("abc", 0.0), "step: u_P = 'abc': expected a number"),
+        (lambda: drive.step(0.0, None), "step: u_N = None: expected a number"),
+        (lambda: drive.set_state(other.get_state()), "a snapshot of another Drive"),
+        (lambda: drive.set_state(dataclasses.replace(damaged, x=damaged.x * np.nan)),
+         "a damaged snapshot"),
+        (lambda: r["a":"b"], "t0 = 'a': a time slice takes times in s"),
+        (lambda: r[float("nan"):1.0], "t0 = nan"),
+        (lambda: pn.sweep("paper-fig10", ["x=1"]), "params: expected a dict"),
+        (lambda: pn.simulate(bench, "abc"), "commands: expected an array of shape"),
+        (lambda: pn.simulate(bench, object()), "commands: expected an array of shape"),
+        (lambda: pn.simulate(bench, lambda t: "u", duration=0.01), "the function gave 'u'"),
+        (lambda: pn.InitialState(pressure_p="abc"), "initial.pressure_p = 'abc'"),
+        (lambda: bench.replace(**{"supply.atmospheric_pressure": "100 bar"}),
+         "supply.atmospheric_pressure = 1e+07 Pa: must be below supply.supply_pressure"),
+        (lambda: bench.replace(**{"load.mass": "nan kg"}), "load.mass = 'nan kg': must be finite"),
+        (lambda: pn.load_scenario("pid").replace(**{"controller.k_pid_p": -1.0}),
+         "controller.k_pid_p = -1 V/m: outside"),
+    ]
+    for call, fragment in cases:
+        with pytest.raises(pn.ParameterError) as exc:
+            call()
+        assert fragment in str(exc.value) and "\n" not in str(exc.value), str(exc.value)
+    # an initial pressure with its unit is read as a bench file's
+    run = pn.simulate(bench, np.zeros((5, 2)),
+                      initial=pn.InitialState(pressure_p="4 bar", pressure_n="4.2 bar"))
+    assert run["p_P"][0] == 4e5 and run["p_N"][0] == 4.2e5
+
+
+def test_the_rig_passes_the_mode_only_to_a_force_that_requires_it():
+    """F(t, x, v, k=2.0) binds k by a default: it must keep k, not get the mode."""
+    import pneumadrive as pn
+
+    friction = pn.default_bench().friction
+    seen = []
+
+    def pull(t, x, v, k=2.0):
+        seen.append(k)
+        return 50.0 * k * t
+
+    pn.friction_rig(friction, 1.0, pull, duration=0.2, step=1e-3)
+    assert set(seen) == {2.0}
+    modes = set()
+    pn.friction_rig(friction, 1.0, lambda t, x, v, mode: modes.add(mode) or 200.0 * t,
+                    duration=1.0, step=1e-3)
+    assert modes >= {0, 1}

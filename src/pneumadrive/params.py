@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import tomllib
 from dataclasses import dataclass, field, fields
 from importlib import resources
@@ -42,13 +43,15 @@ class _Section:
     gauge_reference: ClassVar[str | None] = None
 
     def __post_init__(self) -> None:
+        # a field a file names otherwise (PID's k_pid_p is its k_p) is named as the file does
+        spelled = {field: key for key, field in getattr(self, "aliases", {}).items()}
         for f in fields(self):
             m = f.metadata
-            name = f"{self.section}.{f.name}"
+            name = f"{self.section}.{spelled.get(f.name, f.name)}"
             value = getattr(self, f.name)
             if "unit" not in m or (value is None and f.default is None):
                 continue
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
                 raise ParameterError(f"{name} = {value!r}: expected a number in {m['unit']}")
             value = float(value)
             object.__setattr__(self, f.name, value)
@@ -330,6 +333,11 @@ class Supply(_Section):
                 f"supply.supply_pressure = {self.supply_pressure:g} Pa: must be above "
                 f"supply.exhaust_pressure = {self.exhaust_pressure:g} Pa"
             )
+        if self.atmospheric_pressure >= self.supply_pressure:
+            raise ParameterError(
+                f"supply.atmospheric_pressure = {self.atmospheric_pressure:g} Pa: must be "
+                f"below supply.supply_pressure = {self.supply_pressure:g} Pa (the air around "
+                "the cylinder at the supply's pressure or above leaves it no force)")
 
 
 @dataclass(frozen=True)

@@ -78,6 +78,8 @@ def parse_quantity(field: str, value: object, unit: str, *,
         number = float(value)
     elif isinstance(value, str):
         m = _NUMBER.match(value)
+        if m is None and re.match(r"^\s*[-+]?(nan|inf|infinity)\b", value, re.I):
+            raise ParameterError(f"{field} = {value!r}: must be finite")
         if m is None:
             raise ParameterError(
                 f"{field} = {value!r}: expected '<number> <unit>' with unit one of "

@@ -225,9 +225,13 @@ def _fault_text(m: dict) -> str:
     """What the faults and the guard did, for the summary line ('' without either)."""
     text = ""
     if m.get("faults"):
-        text += (f"{len(m['faults'])} fault(s): max error after "
-                 f"{m['max_error_after_fault_m'] * 1e3:.1f} mm, "
-                 f"{m['end_stop_impacts_after_fault']} end-stop impacts; ")
+        if m.get("max_error_after_fault_m") is None:
+            text += (f"{len(m['faults'])} fault(s), none acting: "
+                     f"{m.get('faults_missing', 'every one starts after the run')}; ")
+        else:
+            text += (f"{len(m['faults'])} fault(s): max error after "
+                     f"{m['max_error_after_fault_m'] * 1e3:.1f} mm, "
+                     f"{m['end_stop_impacts_after_fault']} end-stop impacts; ")
     if "guard_trip" in m:
         trip = m["guard_trip"]
         text += ("guard not tripped; " if trip is None else

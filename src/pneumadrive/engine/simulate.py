@@ -101,8 +101,19 @@ class InitialState:
 
     Pressures default to the rest pressures (:func:`~pneumadrive.plant.equilibrium.
     rest_pressures`: zero flow in both chambers under a push-pull command, zero applied
-    force); temperatures default to T_S.
+    force); temperatures default to T_S. Values are SI numbers or strings with a unit
+    (``pressure_p="4.5 bar"``, absolute).
     """
+
+    def __post_init__(self) -> None:
+        from pneumadrive.units import parse_quantity
+
+        for name, unit in (("position", "m"), ("velocity", "m/s"), ("pressure_p", "Pa"),
+                           ("pressure_n", "Pa"), ("temperature_p", "K"),
+                           ("temperature_n", "K")):
+            value = getattr(self, name)
+            if value is not None:
+                object.__setattr__(self, name, parse_quantity(f"initial.{name}", value, unit))
 
     position: float | None = None  # [m], in [-l/2, l/2]; default 0 (closed loop: y_d(0))
     velocity: float = 0.0          # [m/s]
@@ -139,6 +150,13 @@ def initial_vector(bench: Bench, initial: InitialState, *, position: float = 0.0
         if p is None:
             p_rest = rest_pressures(bench)[:2] if p_rest is None else p_rest
             p = p_rest[0 if name == "pressure_p" else 1]
+            if not su.exhaust_pressure <= p <= su.supply_pressure:
+                raise ParameterError(
+                    f"the bench's rest pressures (zero applied force, the default initial "
+                    f"pressures) fall outside [{su.exhaust_pressure:g}, "
+                    f"{su.supply_pressure:g}] Pa: initial.{name} would be {p:g} Pa; check "
+                    "load.external_load and supply.atmospheric_pressure, or give "
+                    "initial pressures")
         if not su.exhaust_pressure <= p <= su.supply_pressure:
             raise ParameterError(f"initial.{name} = {p:g} Pa: outside the allowed range "
                                  f"[{su.exhaust_pressure:g}, {su.supply_pressure:g}] Pa")
@@ -202,10 +220,23 @@ def _commands_array(commands, duration, sample_time) -> np.ndarray:
         if duration is None:
             raise ParameterError("duration: required when commands is a function of time")
         n = int(round(duration / sample_time))
-        arr = np.array([np.broadcast_to(np.asarray(commands(k * sample_time), float), (2,))
-                        for k in range(n)], dtype=float).reshape(n, 2)
+        rows = []
+        for k in range(n):
+            value = commands(k * sample_time)
+            try:
+                rows.append(np.broadcast_to(np.asarray(value, float), (2,)))
+            except (TypeError, ValueError):
+                raise ParameterError(f"commands: the function gave {value!r} at t = "
+                                     f"{k * sample_time:g} s; expected (u_P, u_N) [V], two "
+                                     "numbers") from None
+        arr = np.array(rows, dtype=float).reshape(n, 2)
     else:
-        arr = np.asarray(commands, dtype=float)
+        try:
+            arr = np.asarray(commands, dtype=float)
+        except (TypeError, ValueError):
+            raise ParameterError(f"commands: expected an array of shape (n, 2) of numbers "
+                                 f"[V] (u_P, u_N per sample), a function of time or a "
+                                 f"controller, got {type(commands).__name__}") from None
         if arr.ndim != 2 or arr.shape[1] != 2:
             raise ParameterError(f"commands: expected an array of shape (n, 2) [V] (u_P, u_N "
                                  f"per sample), got shape {arr.shape}")

@@ -41,6 +41,7 @@ class DriveState:
     sensor_memory: np.void
     events: int
     measurement: Measurement
+    owner: int = 0  #: the id() of the Drive it was taken of
 
 
 class Drive:
@@ -106,6 +107,11 @@ class Drive:
 
     def step(self, u_p: float, u_n: float) -> Measurement:
         """Hold (u_P, u_N) [V] over one sample; the measurement at the next sample."""
+        import numbers
+
+        for name, u in (("u_P", u_p), ("u_N", u_n)):
+            if isinstance(u, bool) or not isinstance(u, numbers.Real):
+                raise ParameterError(f"step: {name} = {u!r}: expected a number [V]")
         u_p, u_n = float(u_p), float(u_n)
         if not (np.isfinite(u_p) and np.isfinite(u_n)):
             raise ParameterError(f"step: commands must be finite, got ({u_p}, {u_n})")
@@ -188,12 +194,23 @@ class Drive:
         """A snapshot to come back to with :meth:`set_state` (to branch or rewind)."""
         return DriveState(self.k, self._x.copy(), DISCRETE.copy(self._D),
                           SENSOR_MEMORY.copy(self._SM), int(self._ev_count[0]),
-                          self.measurement)
+                          self.measurement, id(self))
 
     def set_state(self, snapshot: DriveState) -> None:
         """Back to a snapshot of this drive: later samples and events are forgotten."""
         if not isinstance(snapshot, DriveState):
             raise ParameterError("set_state: expected a snapshot from get_state()")
+        if snapshot.owner != id(self):
+            raise ParameterError("set_state: a snapshot of another Drive (a snapshot holds "
+                                 "this drive's own bench, chain and event records)")
+        x = np.asarray(snapshot.x)
+        if x.shape != self._x.shape or not np.all(np.isfinite(x)):
+            raise ParameterError("set_state: a damaged snapshot (its state is not this "
+                                 "drive's, or not finite)")
+        if not 0 <= snapshot.k <= (self.samples if self.samples is not None else snapshot.k) \
+                or not 0 <= snapshot.events <= self._ev_t.size:
+            raise ParameterError("set_state: a damaged snapshot (sample or event count out "
+                                 "of range)")
         self.k = snapshot.k
         self._x[:] = snapshot.x
         for name in DISCRETE.names:  # in place: the kernels hold these records

@@ -313,12 +313,6 @@ class Scenario:
                                  "integer in [1, 10000]")
         if not isinstance(self.controller, ControllerSpec):
             raise ParameterError("controller: expected a ControllerSpec")
-        end = getattr(self.trajectory, "end", None)
-        for i, fault in enumerate(getattr(self, "faults", ()) or ()):
-            start = getattr(fault, "start", None)
-            if end is not None and start is not None and start >= end:
-                raise ParameterError(f"faults[{i}].start = {start:g} s: at or after the run's "
-                                     f"end (trajectory.end = {end:g} s), so it never happens")
 
     # -- changes --
     def with_bench(self, bench: Bench) -> "Scenario":

@@ -34,7 +34,8 @@ def friction_rig(friction: Friction, mass: float, force: Callable[[float, float,
         [kg], > 0.
     force : callable
         The applied force F(t [s], x [m], v [m/s]) -> [N], or F(t, x, v, mode) with the
-        friction mode (+1, 0, -1): while sliding in a direction, the force is always
+        friction mode (+1, 0, -1) when it requires a fourth argument (a fourth with a
+        default, ``F(t, x, v, k=2.0)``, keeps its default): while sliding in a direction, the force is always
         evaluated with that mode, also at v = 0 in the first stage of a slip, so a force
         that depends on the sliding direction keeps the scheme's order.
     duration, step : float
@@ -58,7 +59,12 @@ def friction_rig(friction: Friction, mass: float, force: Callable[[float, float,
     import inspect
 
     try:
-        with_mode = len(inspect.signature(force).parameters) >= 4
+        # the mode is passed to a force that *requires* a fourth argument: F(t, x, v, k=2.0)
+        # binds a loop variable by a default, as is usual, and must keep its k
+        required = [q for q in inspect.signature(force).parameters.values()
+                    if q.kind in (q.POSITIONAL_ONLY, q.POSITIONAL_OR_KEYWORD)
+                    and q.default is q.empty]
+        with_mode = len(required) >= 4
     except (TypeError, ValueError):
         with_mode = False
     user_force = force

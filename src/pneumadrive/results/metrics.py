@@ -311,6 +311,9 @@ def _fault_metrics(result: Result, y_d: np.ndarray) -> dict:
         error = np.abs(result["y"] - y_d)
         out["faults"] = list(faults)
         out["max_error_after_fault_m"] = float(error[after].max()) if after.any() else None
+        if not after.any():  # null with the reason, as the static metrics
+            out["faults_missing"] = (f"the first fault starts at {first:g} s, after the "
+                                     f"run's end at {float(t[-1]):g} s")
         out["final_error_m"] = float(error[-1])
         out["end_stop_impacts_after_fault"] = sum(
             e.t >= first for e in result.events_of("impact+", "impact-"))

@@ -100,7 +100,9 @@ class Result:
         """A signal by name, or (a slice of times [s]) the Result between two times."""
         if isinstance(name, slice):
             if name.step is not None:
-                raise KeyError("a time slice takes no step: result[t0:t1]")
+                from pneumadrive.errors import ParameterError
+
+                raise ParameterError("a time slice takes no step: result[t0:t1]")
             return self.between(name.start, name.stop)
         try:
             return self.signals[name]
@@ -117,10 +119,24 @@ class Result:
     def between(self, t0: float | None = None, t1: float | None = None) -> "Result":
         """The samples with t0 <= t <= t1 [s] (either end open if None), and the events
         in that span."""
-        lo = -np.inf if t0 is None else float(t0)
-        hi = np.inf if t1 is None else float(t1)
+        from pneumadrive.errors import ParameterError
+
+        def bound(value, name: str, default: float) -> float:
+            if value is None:
+                return default
+            import numbers
+
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+                raise ParameterError(f"{name} = {value!r}: a time slice takes times in s "
+                                     "(numbers), e.g. result[26.0:40.0]")
+            if np.isnan(value):
+                raise ParameterError(f"{name} = nan: a time slice takes times in s")
+            return float(value)
+
+        lo = bound(t0, "t0", -np.inf)
+        hi = bound(t1, "t1", np.inf)
         if not lo <= hi:
-            raise ValueError(f"between: t0 = {t0} s is after t1 = {t1} s")
+            raise ParameterError(f"between: t0 = {t0} s is after t1 = {t1} s")
         keep = (self.t >= lo) & (self.t <= hi)
         return Result(t=self.t[keep], signals={k: v[keep] for k, v in self.signals.items()},
                       units=dict(self.units), events=[e for e in self.events if lo <= e.t <= hi],

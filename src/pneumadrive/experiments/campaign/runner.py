@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pneumadrive.errors import ParameterError, SimulationError
+from pneumadrive.errors import ArgumentTypeError, ParameterError, SimulationError
 from pneumadrive.experiments.campaign.design import (Distribution, Values, design_points, parse_spec,
                                                     si_value, too_many)
 from pneumadrive.experiments.campaign.store import Store, read_runs, write_atomic
@@ -342,6 +342,10 @@ def plan(scenario, params: dict | None = None, *, seeds: int | Iterable[int] | N
     expect(scenario, (Scenario, str, Path), "scenario",
            "a Scenario, a built-in scenario's name or a file")
     scn = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    if params is not None and not isinstance(params, dict):
+        raise ArgumentTypeError(f"params: expected a dict of dotted name -> spec, e.g. "
+                                f"{{\"load.mass\": \"15 kg,17 kg\"}}, got "
+                                f"{type(params).__name__}")
     params = dict(params or {})
     specs: list[Values | Distribution] = [parse_spec(k, v) for k, v in params.items()]
     points = design_points(specs, design=design, samples=samples, design_seed=design_seed)
@@ -366,17 +370,19 @@ def plan(scenario, params: dict | None = None, *, seeds: int | Iterable[int] | N
             if not seed_list:
                 raise ParameterError("--seeds: an empty list")
     too_many("the campaign", len(points) * len(seed_list))
-    # every value of every parameter checked before anything runs (each alone: a bad
-    # name, unit or value stops here, not as a failed row)
-    checked = set()
-    for point in points:
+    # every value of every parameter checked before anything runs, each in the first
+    # point's company (parameters that go together, faults.case with faults.start): a bad
+    # name, unit or value stops here, not as a failed row
+    first = points[0].as_dict() if points else {}
+    if first:
+        scn.replace(**first)
+    checked = {(name, repr(value)) for name, value in first.items()}
+    for point in points[1:]:
         for name, value in point.changes:
             key = (name, repr(value))
             if key not in checked:
                 checked.add(key)
-                scn.replace(**{name: value})
-    if points and points[0].changes:
-        scn.replace(**points[0].as_dict())
+                scn.replace(**{**first, name: value})
     tasks = tuple(Task(i * len(seed_list) + j, seed, point.changes)
                   for i, point in enumerate(points) for j, seed in enumerate(seed_list))
     data = scn.to_dict()
