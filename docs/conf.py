@@ -89,6 +89,9 @@ sphinx_gallery_conf = {
     "matplotlib_animations": False,
     "reset_modules": ("matplotlib",),
     "capture_repr": (),
+    # the examples and studies run two at a time (joblib, in the docs extra): most of a
+    # study's time is one process's (a calibration's fit, compiling a plug-in's kernels)
+    "parallel": 2,
 }
 
 html_theme = "pydata_sphinx_theme"
