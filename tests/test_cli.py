@@ -31,8 +31,15 @@ def test_simulate_writes_series_events_and_figure(tmp_path, capsys):
 def test_bench_round_trip_through_the_cli(tmp_path, capsys):
     path = tmp_path / "b.toml"
     assert main(["bench", "--out", str(path)]) == 0
+    # the packaged file as written: units and each value's provenance kept
+    text = path.read_text()
+    assert 'bore = "80 mm"' in text and "# reconstruction" in text and "# paper" in text
+    assert pn.Bench.from_toml(path) == pn.default_bench()
     assert main(["bench", "--bench", str(path)]) == 0
     assert "[friction]" in capsys.readouterr().out
+    assert main(["bench", "--out", str(path)]) == 2  # never replaced without --overwrite
+    assert "exists" in capsys.readouterr().err
+    assert main(["bench", "--out", str(path), "--overwrite"]) == 0
 
 
 @pytest.mark.parametrize("content,fragment", [

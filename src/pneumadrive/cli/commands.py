@@ -395,10 +395,23 @@ def _cmd_identify(args) -> int:
 
 
 def _cmd_bench(args) -> int:
-    bench = _bench(args.bench)
-    text = bench.to_toml()
+    bench = _bench(args.bench)  # validated, the packaged one too
+    if args.bench is None:
+        # the packaged file as it is: its units (bore = "80 mm") and, for every value,
+        # whether it is the paper's, physics or a reconstruction
+        from importlib import resources
+
+        text = (resources.files("pneumadrive") / "data" / "bench.toml").read_text("utf-8")
+    else:
+        text = bench.to_toml()
     if args.out:
-        Path(args.out).write_text(text, encoding="utf-8")
+        out = Path(args.out)
+        if out.is_dir():
+            raise ParameterError(f"--out {args.out}: is a folder; give a file name")
+        if out.exists() and not args.overwrite:
+            raise ParameterError(f"--out {args.out}: exists; give another name, or "
+                                 "--overwrite to replace it")
+        write_atomic(out, lambda p: p.write_text(text, encoding="utf-8"))
         print(f"wrote {args.out}")
     else:
         sys.stdout.write(text)
@@ -673,6 +686,7 @@ def build_parser() -> argparse.ArgumentParser:
     b = sub.add_parser("bench", help="print (or write) a bench parameter file, validated")
     b.add_argument("--bench", help="bench file to validate and normalise; default: built-in")
     b.add_argument("--out", help="write to this file instead of printing")
+    b.add_argument("--overwrite", action="store_true", help="replace the --out file")
     b.set_defaults(func=_cmd_bench)
     for name, command in sub.choices.items():
         command.formatter_class = argparse.RawDescriptionHelpFormatter
