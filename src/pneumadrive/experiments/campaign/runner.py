@@ -178,8 +178,10 @@ def run_chunk(data_json: str, tasks: list[Task], series_dir: str | None = None) 
 
 # --- in the parent --------------------------------------------------------------------
 
-def _chunks(tasks: list[Task], workers: int) -> list[list[Task]]:
-    size = max(1, min(16, math.ceil(len(tasks) / max(1, 4 * workers))))
+def _chunks(tasks: list[Task], workers: int, cap: int = 16) -> list[list[Task]]:
+    """Batches of runs: about four a worker, at most ``cap`` runs each (a local worker's
+    batch is cheap to hand over; a Dask task pays a round trip through the scheduler)."""
+    size = max(1, min(cap, math.ceil(len(tasks) / max(1, 4 * workers))))
     return [tasks[i:i + size] for i in range(0, len(tasks), size)]
 
 
@@ -267,8 +269,18 @@ def _on_dask(data_json: str, chunks: list[list[Task]], scheduler: str,
             n = 0
         if n < 1:
             raise ParameterError(f"--scheduler {scheduler}: local:N with N >= 1 workers")
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+        import dask
+
+        # Dask's nannies start workers with MALLOC_TRIM_THRESHOLD_=65536, which also
+        # fixes glibc's mmap threshold: each run's tables are then fresh pages, and a run
+        # took 20 % longer than in a local pool's worker (29-31 ms against 24-26 ms).
+        # This cluster's workers are ours: started without it (thread caps kept)
+        environ = {k: v for k, v in
+                   (dask.config.get("distributed.nanny.pre-spawn-environ") or {}).items()
+                   if k != "MALLOC_TRIM_THRESHOLD_"}
+        with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
         client = Client(cluster)
     else:
         client = Client(scheduler)
@@ -284,6 +296,13 @@ def _on_dask(data_json: str, chunks: list[list[Task]], scheduler: str,
 
 
 _ADDRESS = re.compile(r"^(?:(?:tcp|tls|inproc|ucx|ws|wss)://)?[A-Za-z0-9._\-\[\]:]+:\d{1,5}$")
+
+
+def _dask_workers(scheduler: str, default: int) -> int:
+    """The workers a Dask campaign batches for: N of local:N, else ``default``."""
+    if scheduler.startswith("local:"):
+        return int(scheduler.split(":", 1)[1])
+    return default
 
 
 def check_scheduler(scheduler) -> None:
@@ -450,7 +469,9 @@ def sweep(scenario, params: dict | None = None, *, seeds: int | Iterable[int] | 
     data_json = json.dumps(campaign.scenario, sort_keys=True)
     progress = _Progress(len(campaign.tasks), len(done), quiet)
     try:
-        for chunk_rows in _execute(data_json, _chunks(todo, workers), workers=workers,
+        chunks = (_chunks(todo, workers) if scheduler is None else
+                  _chunks(todo, _dask_workers(scheduler, workers), cap=256))
+        for chunk_rows in _execute(data_json, chunks, workers=workers,
                                    scheduler=scheduler, series_dir=series_dir):
             if store is not None:
                 store.append(chunk_rows)
