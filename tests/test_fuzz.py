@@ -268,3 +268,112 @@ def test_fuzzed_faults_and_guard_run_or_say_why_in_one_line(tmp_path_factory, fa
     for key, value in exp.metrics.items():
         if isinstance(value, float):
             assert not math.isnan(value), key
+
+
+# --- campaign specs, --set, the steppable drive -----------------------------------------
+
+SWEEPABLE = ("load.mass", "friction.static_force_pos", "supply.supply_pressure",
+             "controller.eps1", "sensors.seed", "simulation.substeps", "trajectory.end",
+             "faults.case", "faults.start", "guard.enabled", "no.such.key")
+spec_tokens = st.sampled_from(["17", "17 kg", "-5 kg", "1e999", "nan", "inf N", "6 barg",
+                               "101.5 psi", "0.3 mm", "abc", "", "true", "lugre", "13 s",
+                               "position stuck", "1 parsec", "3", "0", "-1", "1e-300"])
+
+
+@st.composite
+def sweep_specs(draw):
+    kind = draw(st.sampled_from(["value", "list", "range", "dist", "text"]))
+    if kind == "value":
+        return draw(spec_tokens)
+    if kind == "list":
+        return ",".join(draw(st.lists(spec_tokens, min_size=1, max_size=3)))
+    if kind == "range":
+        count = draw(st.sampled_from(["0", "1", "3", "x", "-2", "100000000"]))
+        return f"{draw(spec_tokens)}:{draw(spec_tokens)}:{count}"
+    if kind == "dist":
+        name = draw(st.sampled_from(["uniform", "normal", "lognormal", "gamma"]))
+        args = draw(st.lists(spec_tokens, min_size=1, max_size=5))
+        return f"{name}({','.join(args)})"
+    return draw(st.text(max_size=20))
+
+
+@settings(FUZZ, max_examples=150)
+@given(specs=st.dictionaries(st.sampled_from(SWEEPABLE), sweep_specs(), max_size=3),
+       design=st.sampled_from(["grid", "random", "lhs", "bogus"]),
+       samples=st.one_of(st.none(), st.integers(min_value=-2, max_value=5)),
+       seeds=st.one_of(st.none(), st.integers(min_value=-1, max_value=4),
+                       st.lists(st.integers(min_value=-2, max_value=9), max_size=3)))
+def test_a_fuzzed_campaign_plans_or_says_why_in_one_line(specs, design, samples, seeds):
+    """A sweep's specs, design and seeds are checked before anything runs: a plan, or
+    one line. (Nothing is run: each value of each parameter is checked on the scenario.)"""
+    from pneumadrive.experiments.campaign.runner import plan
+
+    try:
+        campaign = plan("paper-fig10", specs, seeds=seeds, design=design, samples=samples)
+    except ERRORS as exc:
+        _one_line(exc)
+        event("refused")
+        return
+    event("planned")
+    assert campaign.tasks and all(t.run == i for i, t in enumerate(campaign.tasks))
+
+
+@settings(FUZZ, max_examples=100)
+@given(items=st.lists(st.one_of(
+    st.builds(lambda k, v: f"{k}={v}", st.sampled_from(SWEEPABLE), sweep_specs()),
+    st.text(max_size=15)), max_size=3))
+def test_fuzzed_set_options_load_or_say_why_in_one_line(items):
+    """--set NAME=VALUE as the command line reads it: a scenario, or one line."""
+    from pneumadrive.cli.commands import _load, _settings
+
+    try:
+        scn = _load("paper-fig10", _settings(items))
+    except ERRORS as exc:
+        _one_line(exc)
+        event("refused")
+        return
+    event("loaded")
+    assert scn.sample_time > 0
+
+
+drive_values = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
+                         st.floats(min_value=-20, max_value=20), st.integers(-20, 20),
+                         st.none(), st.text(max_size=3), st.booleans())
+
+
+@settings(FUZZ, max_examples=60)
+@given(ops=st.lists(st.one_of(
+    st.tuples(st.just("step"), drive_values, drive_values),
+    st.tuples(st.just("steps"), st.integers(1, 200), st.floats(-10, 10)),
+    st.tuples(st.just("snapshot")), st.tuples(st.just("restore")),
+    st.tuples(st.just("foreign")), st.tuples(st.just("result"))), max_size=12))
+def test_a_fuzzed_drive_session_steps_or_says_why_in_one_line(ops):
+    """Any sequence of steps (any values), snapshots, restores and results on a Drive:
+    finite measurements, or one line; never another exception."""
+    bench = pn.default_bench()
+    drive = pn.Drive(bench, samples=400)
+    m = drive.reset()
+    snapshots = []
+    for op in ops:
+        try:
+            if op[0] == "step":
+                m = drive.step(op[1], op[2])
+            elif op[0] == "steps":
+                for _ in range(op[1]):
+                    m = drive.step(op[2], -op[2])
+            elif op[0] == "snapshot":
+                snapshots.append(drive.get_state())
+            elif op[0] == "restore" and snapshots:
+                drive.set_state(snapshots[-1])
+                m = drive.measurement
+            elif op[0] == "foreign":
+                other = pn.Drive(bench, samples=10)
+                other.reset()
+                drive.set_state(other.get_state())
+            elif op[0] == "result":
+                _finite(drive.result())
+        except ERRORS as exc:
+            _one_line(exc)
+            event(f"refused {op[0]}")
+            continue
+        assert all(math.isfinite(x) for x in m)

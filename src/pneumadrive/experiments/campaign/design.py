@@ -152,6 +152,9 @@ def parse_spec(name: str, spec) -> Values | Distribution:
         if len(units) > 1:
             raise ParameterError(f"--set {name}={spec}: mixed units {sorted(units)}")
         nums = [v for v, _ in parts]
+        if any(isinstance(v, float) and math.isnan(v) for v in nums) or \
+                not all(math.isfinite(v) for v in nums[:2]):
+            raise ParameterError(f"--set {name}={spec}: {kind}'s parameters must be finite")
         a, b = nums[0], nums[1]
         lo, hi = (nums[2], nums[3]) if len(nums) == 4 else (-math.inf, math.inf)
         if kind == "uniform" and not a < b:
@@ -182,6 +185,8 @@ def parse_spec(name: str, spec) -> Values | Distribution:
             raise ParameterError(f"--set {name}={spec}: a range is start:stop:count, numbers "
                                  "with one unit of the built-in table (e.g. bar, mm, N) and a "
                                  "count >= 1")
+        if not (math.isfinite(a) and math.isfinite(b)):
+            raise ParameterError(f"--set {name}={spec}: a range needs finite ends")
         too_many(f"--set {name}={spec}", n)
         unit = ua or ub
         grid = np.linspace(a, b, n)
