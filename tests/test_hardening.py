@@ -275,3 +275,19 @@ def test_the_rig_passes_the_mode_only_to_a_force_that_requires_it():
     pn.friction_rig(friction, 1.0, lambda t, x, v, mode: modes.add(mode) or 200.0 * t,
                     duration=1.0, step=1e-3)
     assert modes >= {0, 1}
+
+
+@pytest.mark.extras
+def test_an_unreachable_scheduler_is_refused_before_anything_is_written(tmp_path,
+                                                                       monkeypatch):
+    """It wrote campaign.json first, so the same command again was refused as 'holds a
+    campaign already'."""
+    import functools
+
+    import pneumadrive as pn
+    from pneumadrive.experiments.campaign import runner
+
+    monkeypatch.setattr(runner, "_Dask", functools.partial(runner._Dask, timeout=1.0))
+    with pytest.raises(pn.ParameterError, match="no Dask scheduler answered within 1 s"):
+        pn.sweep("paper-fig10", seeds=2, scheduler="tcp://127.0.0.1:9", out=tmp_path / "c")
+    assert list(tmp_path.iterdir()) == []

@@ -222,10 +222,10 @@ class _Progress:
 
 
 def _execute(data_json: str, chunks: list[list[Task]], *, workers: int,
-             scheduler: str | None, series_dir: str | None = None) -> Iterable[list[dict]]:
+             scheduler: "_Dask | None", series_dir: str | None = None) -> Iterable[list[dict]]:
     """Rows of each chunk as it finishes."""
     if scheduler is not None:
-        yield from _on_dask(data_json, chunks, scheduler, series_dir)
+        yield from scheduler.run(data_json, chunks, series_dir)
         return
     if workers == 1 or len(chunks) <= 1:
         for chunk in chunks:
@@ -254,45 +254,52 @@ def _execute(data_json: str, chunks: list[list[Task]], *, workers: int,
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _on_dask(data_json: str, chunks: list[list[Task]], scheduler: str,
-             series_dir: str | None = None):
-    try:
-        from distributed import Client, LocalCluster, as_completed
-    except ImportError:
-        raise ParameterError("--scheduler: needs the dask extra (pip install "
-                             "'pneumadrive[dask]')") from None
-    cluster = None
-    if scheduler.startswith("local:"):
-        try:
-            n = int(scheduler.split(":", 1)[1])
-        except ValueError:
-            n = 0
-        if n < 1:
-            raise ParameterError(f"--scheduler {scheduler}: local:N with N >= 1 workers")
-        import dask
+class _Dask:
+    """A connection to a Dask scheduler (or a LocalCluster of our own), made before the
+    campaign writes anything: an unreachable address is refused with nothing written."""
 
-        # Dask's nannies start workers with MALLOC_TRIM_THRESHOLD_=65536, which also
-        # fixes glibc's mmap threshold: each run's tables are then fresh pages, and a run
-        # took 20 % longer than in a local pool's worker (29-31 ms against 24-26 ms).
-        # This cluster's workers are ours: started without it (thread caps kept)
-        environ = {k: v for k, v in
-                   (dask.config.get("distributed.nanny.pre-spawn-environ") or {}).items()
-                   if k != "MALLOC_TRIM_THRESHOLD_"}
-        with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                   dashboard_address=None)
-        client = Client(cluster)
-    else:
-        client = Client(scheduler)
-    try:
-        futures = [client.submit(_run_chunk_in_worker, data_json, chunk, series_dir, pure=False)
-                   for chunk in chunks]
+    def __init__(self, scheduler: str, timeout: float = 20.0):
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise ParameterError("--scheduler: needs the dask extra (pip install "
+                                 "'pneumadrive[dask]')") from None
+        self.cluster = None
+        if scheduler.startswith("local:"):
+            n = int(scheduler.split(":", 1)[1])  # check_scheduler made sure
+            import dask
+
+            # Dask's nannies start workers with MALLOC_TRIM_THRESHOLD_=65536, which also
+            # fixes glibc's mmap threshold: each run's tables are then fresh pages, and a
+            # run took 20 % longer than in a local pool's worker (29-31 ms against 24-26
+            # ms). This cluster's workers are ours: started without it (thread caps kept)
+            environ = {k: v for k, v in
+                       (dask.config.get("distributed.nanny.pre-spawn-environ") or {}).items()
+                       if k != "MALLOC_TRIM_THRESHOLD_"}
+            with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+                self.cluster = LocalCluster(n_workers=n, threads_per_worker=1,
+                                            processes=True, dashboard_address=None)
+            self.client = Client(self.cluster)
+        else:
+            try:
+                self.client = Client(scheduler, timeout=timeout)
+            except (OSError, TimeoutError) as exc:
+                raise ParameterError(f"--scheduler {scheduler}: no Dask scheduler answered "
+                                     f"within {timeout:g} s ({type(exc).__name__}); "
+                                     "nothing was written") from None
+
+    def run(self, data_json: str, chunks: list[list[Task]], series_dir: str | None):
+        from distributed import as_completed
+
+        futures = [self.client.submit(_run_chunk_in_worker, data_json, chunk, series_dir,
+                                      pure=False) for chunk in chunks]
         for future in as_completed(futures):
             yield future.result()
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+
+    def close(self) -> None:
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
 
 
 _ADDRESS = re.compile(r"^(?:(?:tcp|tls|inproc|ucx|ws|wss)://)?[A-Za-z0-9._\-\[\]:]+:\d{1,5}$")
@@ -455,11 +462,17 @@ def sweep(scenario, params: dict | None = None, *, seeds: int | Iterable[int] | 
         check_folder(folder, resume)
     if keep_series and folder is None:
         raise ParameterError("--keep-series: needs --out (the series go to OUT/series/)")
+    dask = _Dask(scheduler) if scheduler is not None else None  # before anything is written
     done: dict[int, dict] = {}
     store = None
-    if folder is not None:
-        done = _open_folder(folder, campaign, resume)
-        store = Store(folder)
+    try:
+        if folder is not None:
+            done = _open_folder(folder, campaign, resume)
+            store = Store(folder)
+    except BaseException:
+        if dask is not None:
+            dask.close()
+        raise
     series_dir = None
     if keep_series:
         series_dir = str((folder / "series").resolve())
@@ -472,7 +485,7 @@ def sweep(scenario, params: dict | None = None, *, seeds: int | Iterable[int] | 
         chunks = (_chunks(todo, workers) if scheduler is None else
                   _chunks(todo, _dask_workers(scheduler, workers), cap=256))
         for chunk_rows in _execute(data_json, chunks, workers=workers,
-                                   scheduler=scheduler, series_dir=series_dir):
+                                   scheduler=dask, series_dir=series_dir):
             if store is not None:
                 store.append(chunk_rows)
             rows.update({r["run"]: r for r in chunk_rows})
@@ -481,6 +494,8 @@ def sweep(scenario, params: dict | None = None, *, seeds: int | Iterable[int] | 
         progress.close()
         if store is not None:
             store.close()
+        if dask is not None:
+            dask.close()
     table = _table([rows[t.run] for t in campaign.tasks])
     if folder is not None:
         _write_outputs(folder, table, list(campaign.params),
