@@ -184,6 +184,33 @@ def test_a_streamed_run_writes_the_same_files_as_one_in_memory(tmp_path, monkeyp
         p.name for p in (tmp_path / "memory").iterdir())
 
 
+@pytest.mark.slow
+@pytest.mark.extras
+def test_npz_and_parquet_are_streamed_to_the_same_results(tmp_path, monkeypatch):
+    """--format npz and parquet held the whole run in memory; streamed (each signal
+    appended to its own .npy, a Parquet row group a chunk), they read back as the
+    in-memory run's files do, bit for bit, and the CSV beside them is byte for byte."""
+    from pneumadrive.cli.commands import main
+    from pneumadrive.results.result import Result
+
+    formats = ["--format", "csv,npz,parquet"]
+    assert main(["run", "paper-fig10", *formats, "--out", str(tmp_path / "memory")]) == 0
+    monkeypatch.setattr(simulate_module, "_CHUNK", 6_007)
+    assert main(["run", "paper-fig10", *formats, "--out", str(tmp_path / "stream")]) == 0
+    names = sorted(p.name for p in (tmp_path / "memory").iterdir())
+    assert sorted(p.name for p in (tmp_path / "stream").iterdir()) == names
+    assert ((tmp_path / "memory" / "timeseries.csv").read_bytes()
+            == (tmp_path / "stream" / "timeseries.csv").read_bytes())
+    for reader, name in ((Result.from_npz, "timeseries.npz"),
+                         (Result.from_parquet, "timeseries.parquet")):
+        a, b = reader(tmp_path / "memory" / name), reader(tmp_path / "stream" / name)
+        assert np.array_equal(a.t, b.t) and list(a.signals) == list(b.signals), name
+        for signal in a.signals:
+            assert np.array_equal(a[signal], b[signal]), (name, signal)
+        assert a.units == b.units and a.events == b.events, name
+        assert a.sample_time == b.sample_time and a.info == b.info, name
+
+
 def test_a_stream_needs_the_compiled_path(fig10):
     from pneumadrive.engine.stream import Stream
 

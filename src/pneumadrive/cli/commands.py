@@ -126,18 +126,21 @@ def _formats(text: str) -> tuple[str, ...]:
 
 
 def _stream_for(scn, record_every: int, formats, tmp: Path):
-    """A Stream into ``tmp`` for a run longer than a chunk that keeps every sample and
-    writes CSV only (pneumadrive.engine.stream): its series goes to disk as it is computed."""
+    """A Stream into ``tmp`` for a run longer than a chunk that keeps every sample
+    (pneumadrive.engine.stream): its series goes to disk, in each format asked for, as it
+    is computed."""
     import importlib
 
     from pneumadrive.engine.stream import Stream
 
     chunk = importlib.import_module("pneumadrive.engine.simulate")._CHUNK
     samples = int(round(scn.trajectory.end / scn.sample_time)) + 1
-    if record_every != 1 or tuple(formats) != ("csv",) or samples <= chunk:
+    if record_every != 1 or samples <= chunk:
         return None
     tmp.mkdir(parents=True, exist_ok=True)
-    return Stream(samples, tmp / ".timeseries.csv.part")
+    parts = {kind: tmp / f".timeseries.{kind}.part" for kind in formats}
+    return Stream(samples, parts.get("csv"), npz=parts.get("npz"),
+                  parquet=parts.get("parquet"))
 
 
 def _write_experiment(exp, out: Path, figures, formats=("csv",), stream=None) -> list[Path]:
@@ -158,8 +161,13 @@ def _write_experiment(exp, out: Path, figures, formats=("csv",), stream=None) ->
         figure = figures.experiment(stream.thinned(r.events, r.sample_time, r.info),
                                     out / "figure.png", title=f"{scn.name}: {scn.title}",
                                     metrics=exp.metrics, thinned=True)
-        paths = [out / "timeseries.csv"]
-        os.replace(stream.csv, paths[0])
+        stream.finish(r)
+        paths = []
+        for kind, part in (("csv", stream.csv), ("npz", stream.npz),
+                           ("parquet", stream.parquet)):
+            if kind in formats:
+                paths.append(out / f"timeseries.{kind}")
+                os.replace(part, paths[-1])
     paths.append(write_atomic(out / "events.csv", exp.result.events_to_csv))
     from pneumadrive._version import __version__
 

@@ -11,7 +11,11 @@ signals are also written to the CSV file at once and then dropped. What is kept:
   y - y_d, y_meas - y_d) is lowest or highest, exactly what :meth:`Result.thinned` keeps
   of the whole run (chunks are cut on bucket boundaries), so the figure is the same.
 
-The CSV file has the same bytes as :meth:`Result.to_csv` of the whole run. A 4000 s run
+The CSV file has the same bytes as :meth:`Result.to_csv` of the whole run; an ``npz`` file
+(each signal appended to its own ``.npy`` as it comes, zipped at the end) and a Parquet
+file (a row group a chunk) read back, with :meth:`Result.from_npz` and
+:meth:`Result.from_parquet`, as the whole run's :meth:`Result.to_npz` and
+:meth:`Result.to_parquet` do, bit for bit. A 4000 s run
 of paper-fig10 at full rate then holds t and 10 signals of 4 million samples instead of
 t and 26 (0.35 GB instead of 0.86; its peak: 0.60 GB instead of 1.25).
 """
@@ -38,12 +42,17 @@ class Stream:
     to (None: none written)."""
 
     def __init__(self, samples: int, csv: str | Path | None = None, *,
+                 npz: str | Path | None = None, parquet: str | Path | None = None,
                  points: int = FIGURE_POINTS):
         self.samples = int(samples)
         self.points = points
         #: bucket size of Result.thinned(points) over the whole run; chunks are multiples
         self.bucket = -(-self.samples // points)
         self.csv = None if csv is None else Path(csv)
+        self.npz = None if npz is None else Path(npz)
+        self.parquet = None if parquet is None else Path(parquet)
+        self._npy: list = []          # the npz's members being written, t first
+        self._pq = None               # the Parquet writer
         self._handle = None
         self._writer = None
         self._pending = None
@@ -72,10 +81,22 @@ class Stream:
             self._wait()
             columns = [chunk.t] + [chunk.signals[name] for name in self._names]
             self._pending = self._writer.submit(self._write, columns)
+        if self._npy:
+            for handle, values in zip(self._npy, [chunk.t, *(chunk.signals[n]
+                                                              for n in self._names)]):
+                handle.write(np.ascontiguousarray(values, dtype=np.float64).tobytes())
+        if self._pq is not None:
+            self._pq.write_table(self._arrow(chunk))
         for name in self.kept:
             self.kept[name][k0:k0 + n] = chunk.signals[name]
         self._thin(chunk, k0)
         self.done += n
+
+    def _arrow(self, chunk: Result):
+        import pyarrow as pa
+
+        return pa.table([chunk.t, *(chunk.signals[n] for n in self._names)],
+                        schema=self._schema)
 
     def _write(self, columns) -> None:
         n = columns[0].size
@@ -99,6 +120,27 @@ class Stream:
             self._writer = ThreadPoolExecutor(1)
             self._handle = self.csv.open("wb")
             self._handle.write(csv_header(self._names, self.units))
+        if self.npz is not None:
+            # each member a .npy of known length: its header now, its data as it comes
+            for i in range(len(self._names) + 1):
+                handle = self._member(i).open("wb")
+                np.lib.format.write_array_header_1_0(handle, {
+                    "descr": np.lib.format.dtype_to_descr(np.dtype(np.float64)),
+                    "fortran_order": False, "shape": (self.samples,)})
+                self._npy.append(handle)
+        if self.parquet is not None:
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+
+            self._schema = pa.schema(
+                [pa.field("t", pa.float64(), metadata={"unit": "s"})]
+                + [pa.field(n, pa.array(chunk.signals[n][:0]).type,
+                            metadata={"unit": self.units[n]}) for n in self._names])
+            self._pq = pq.ParquetWriter(self.parquet, self._schema)
+
+    def _member(self, i: int) -> Path:
+        """The .npy file of the npz's member i (0: t, then signal_0, signal_1 ...)."""
+        return self.npz.with_name(f"{self.npz.name}.{i}.npy")
 
     def _thin(self, chunk: Result, k0: int) -> None:
         """The chunk's part of the figure's copy (Result.thinned over the whole run)."""
@@ -117,7 +159,8 @@ class Stream:
         self._thin_vals.append({k: v[idx] for k, v in chunk.signals.items()})
 
     def close(self) -> None:
-        """Finish writing and close the CSV file (also after a failed run)."""
+        """Finish writing and close the files (also after a failed run; the npz and the
+        Parquet file are whole only after :meth:`finish`)."""
         try:
             self._wait()
         finally:
@@ -127,6 +170,49 @@ class Stream:
             if self._handle is not None:
                 self._handle.close()
                 self._handle = None
+            for handle in self._npy:
+                handle.close()
+
+    def finish(self, result: Result) -> None:
+        """Write what only the end knows, the events, sample time and info (``result``:
+        the streamed run's Result), into the npz and the Parquet file, and close them."""
+        import json
+
+        from pneumadrive.results.result import _plain
+
+        self.close()
+        info = {k: v for k, v in result.info.items() if k != "streamed"}
+        if self.npz is not None:
+            import zipfile
+
+            meta = {"units": self.units, "events": [[e.t, e.kind] for e in result.events],
+                    "sample_time": result.sample_time, "info": info,
+                    "signals": list(self._names)}
+            names = ["t"] + [f"signal_{i}" for i in range(len(self._names))]
+            with zipfile.ZipFile(self.npz, "w", zipfile.ZIP_STORED, allowZip64=True) as z:
+                with z.open("meta.npy", "w", force_zip64=True) as member:
+                    np.lib.format.write_array(member, np.array(json.dumps(meta,
+                                                                          default=_plain)))
+                for i, name in enumerate(names):
+                    path = self._member(i)
+                    with path.open("rb") as src, \
+                            z.open(f"{name}.npy", "w", force_zip64=True) as member:
+                        while block := src.read(1 << 22):
+                            member.write(block)
+                    path.unlink()
+            self._npy = []
+        if self._pq is not None:
+            meta = {"events": [[e.t, e.kind] for e in result.events],
+                    "sample_time": result.sample_time, "info": info}
+            self._pq.add_key_value_metadata({"pneumadrive": json.dumps(meta, default=_plain)})
+            self._pq.close()
+            self._pq = None
+
+    def discard(self) -> None:
+        """Remove the npz's member files (a failed run: the folder goes anyway)."""
+        for i in range(len(self._names or ()) + 1):
+            if self.npz is not None:
+                self._member(i).unlink(missing_ok=True)
 
     def result(self, events, sample_time: float, info: dict) -> Result:
         """The streamed run's Result: t and the signals the metrics read, at full rate."""

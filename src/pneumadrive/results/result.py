@@ -303,7 +303,16 @@ class Result:
 
         pq = _need("pyarrow.parquet", "from_parquet")
         table = pq.read_table(Path(path))
-        meta = json.loads(table.schema.metadata[b"pneumadrive"])
+        # the schema's (to_parquet), or the file's own key-value metadata (a streamed
+        # run's, known only at its end)
+        raw = (table.schema.metadata or {}).get(b"pneumadrive") or \
+            (pq.read_metadata(Path(path)).metadata or {}).get(b"pneumadrive")
+        if raw is None:
+            from pneumadrive.errors import ParameterError
+
+            raise ParameterError(f"{path}: not a pneumadrive time series (no 'pneumadrive' "
+                                 "metadata)")
+        meta = json.loads(raw)
         names = [n for n in table.column_names if n != "t"]
         units = {n: table.schema.field(n).metadata[b"unit"].decode() for n in names}
         return cls(t=table.column("t").to_numpy(),
