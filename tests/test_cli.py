@@ -290,6 +290,10 @@ def test_every_error_line_has_one_prefix(capsys):
     for line in err:
         assert line.startswith("pneumadrive: error: ") and line.count("pneumadrive:") == 1
     assert "run: argument --seeds" in err[0] and "(see pneumadrive run --help)" in err[0]
+    assert main(["sweep", "paper-fig10", "--sensors", "ideal"]) == 2
+    err = capsys.readouterr().err
+    assert err == ("pneumadrive: error: sweep: unrecognized arguments: --sensors ideal (see "
+                   "pneumadrive sweep --help)\n")
 
 
 def test_version(capsys):

@@ -19,6 +19,16 @@ from pneumadrive.results.report import (comparison_table, num, paper_values, row
 
 
 class _Parser(argparse.ArgumentParser):
+    def parse_args(self, args=None, namespace=None):
+        parsed, extra = self.parse_known_args(args, namespace)
+        if extra:  # named with the subcommand they were given to, not the top level
+            command = getattr(parsed, "command", None)
+            where = f"{command}: " if command else ""
+            see = f"pneumadrive {command}" if command else "pneumadrive"
+            raise ParameterError(f"{where}unrecognized arguments: {' '.join(extra)} "
+                                 f"(see {see} --help)")
+        return parsed
+
     def error(self, message: str) -> None:  # one line, no usage block
         command = self.prog.removeprefix("pneumadrive").strip()
         where = f"{command}: " if command else ""
