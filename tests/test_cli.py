@@ -59,7 +59,10 @@ def test_bad_bench_file_one_line_no_traceback(tmp_path, capsys, content, fragmen
 
 def test_bad_value_in_bench_names_the_field(tmp_path, capsys):
     assert main(["bench", "--out", str(tmp_path / "b.toml")]) == 0
-    text = (tmp_path / "b.toml").read_text().replace('mass = "17.0 kg"', 'mass = "-17 kg"')
+    import re
+
+    text = re.sub(r'(?m)^mass = "17 kg"', 'mass = "-17 kg"', (tmp_path / "b.toml").read_text())
+    assert 'mass = "-17 kg"' in text
     (tmp_path / "b.toml").write_text(text)
     assert main(["simulate", "--bench", str(tmp_path / "b.toml"), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
