@@ -221,3 +221,23 @@ def test_the_o_ring_at_each_pressure_is_predicted_from_the_other_three(oring, ri
     rows = leave_one_pressure_out(oring, rig)
     assert len(rows) == 8
     assert max(abs(r["error"]) for r in rows) < 0.2  # 14.9 % measured here
+
+
+@pytest.mark.slow
+def test_the_stick_and_seal_models_are_compared_and_the_held_out_pressure_decides(
+        oring, rig, tmp_path):
+    """Both fitted the same way; the stick model, refitted with its own constant forces
+    (not the seal fit with its gains zeroed), predicts a held-out pressure three times
+    worse than seal friction; calibration.json carries the comparison."""
+    from pneumadrive.calibration.friction_tests import compare_friction_models
+
+    models = compare_friction_models(oring, rig)
+    stick, seal = models["stick"], models["seal"]
+    assert seal["parameters"] == stick["parameters"] + 4  # a gain a direction and force
+    assert seal["rms_sliding_n"] < stick["rms_sliding_n"]
+    assert seal["aic"] < stick["aic"] and seal["bic"] < stick["bic"]
+    assert seal["held_out_worst_error"] < 0.2 < 2 * seal["held_out_worst_error"] < \
+        stick["held_out_worst_error"]
+    assert models["preferred"] == "seal" and models["preferred_by"] == "the held-out pressures"
+    cal = pn.calibrate(oring, bench=rig, progress=False, figures=False)
+    assert cal.to_json()["friction_models"]["preferred"] == "seal"

@@ -49,6 +49,8 @@ class Calibration:
     recordings: dict              # name -> {"role": fitted|validated, signal: {rms, largest}}
     predictions: dict = field(repr=False)   # validated name -> (t, {signal: array})
     figures: list = field(default_factory=list, repr=False)
+    #: friction tests: the stick and seal models compared (compare_friction_models)
+    models: dict | None = None
 
     def unpinned(self) -> dict[str, str]:
         """The parameters the data cannot pin, with why."""
@@ -67,7 +69,8 @@ class Calibration:
         return {"kind": self.kind, "converged": self.converged, "message": self.message,
                 "cost": self.cost, "parameters": self.estimates,
                 "correlation": self.correlation, "not_pinned": self.unpinned(),
-                "recordings": self.recordings}
+                "recordings": self.recordings,
+                **({"friction_models": self.models} if self.models is not None else {})}
 
     def write(self, out, *, overwrite: bool = False) -> Path:
         """Write the folder ``out`` whole (see the module's docstring)."""
@@ -277,6 +280,7 @@ def _calibrate_friction(recs, held_out, bench, figures) -> Calibration:
                       cost=0.5 * fit.rms_sliding ** 2 * sum(t.v.size for t in fit.tests),
                       converged=True, message="friction tests: two linear and nonlinear "
                       "least-squares stages", recordings=records, predictions=predictions)
+    cal.models = _friction.compare_friction_models(recs, bench)
     if figures:
         cal.figures = [("friction-curve.png", _friction_figure(fit, held_out, bench))]
     return cal

@@ -259,19 +259,23 @@ def _span(tests: list[FrictionSamples], chamber: str) -> float:
     return float(values.max() - values.min())
 
 
-def fit_friction_tests(recordings, bench) -> FrictionFit:
+def fit_friction_tests(recordings, bench, *, pressure_dependent: bool = True) -> FrictionFit:
     """Fit :class:`SealFriction` to friction tests (``Recording`` objects of kind
-    ``"friction"``) on ``bench``; see the module's docstring for the method."""
+    ``"friction"``) on ``bench``; see the module's docstring for the method. With
+    ``pressure_dependent=False`` the gains stay at zero: the stick model's constant
+    forces, fitted the same way (to compare the two, :func:`compare_friction_models`)."""
     from scipy.optimize import least_squares
 
     tests = [friction_samples(r, bench) for r in recordings]
     if not tests:
         raise ParameterError("fit_friction_tests: no friction test given")
     spans = {c: _span(tests, c) for c in ("p", "n")}
-    chambers = [c for c in ("p", "n") if spans[c] >= PRESSURE_SPAN]
-    dropped = {c: f"chamber {c.upper()}'s pressure spans {spans[c] / 1e5:.2g} bar over the "
-                  f"tests (less than {PRESSURE_SPAN / 1e5:g} bar; vented?): its effect cannot "
-                  "be told from the force at zero pressure" for c in ("p", "n")
+    chambers = [c for c in ("p", "n") if spans[c] >= PRESSURE_SPAN and pressure_dependent]
+    dropped = {c: ("the stick model: forces that do not depend on the pressures"
+                   if not pressure_dependent else
+                   f"chamber {c.upper()}'s pressure spans {spans[c] / 1e5:.2g} bar over the "
+                   f"tests (less than {PRESSURE_SPAN / 1e5:g} bar; vented?): its effect cannot "
+                   "be told from the force at zero pressure") for c in ("p", "n")
                if c not in chambers}
     estimates: dict[str, Estimate] = {}
     values: dict[str, float] = {}
@@ -399,14 +403,15 @@ def median_sliding(samples: FrictionSamples, direction: int, model: SealFriction
     return float(np.median(direction * force))
 
 
-def leave_one_pressure_out(recordings, bench) -> list[dict]:
+def leave_one_pressure_out(recordings, bench, *, pressure_dependent: bool = True) -> list[dict]:
     """For each test, fit on the others and predict its median sliding friction in each
     direction: ``{"test", "pressure" [Pa gauge], "direction", "measured", "predicted",
     "error"}`` (relative), one row a test and direction."""
     rows = []
     recordings = list(recordings)
     for i, held in enumerate(recordings):
-        fit = fit_friction_tests(recordings[:i] + recordings[i + 1:], bench)
+        fit = fit_friction_tests(recordings[:i] + recordings[i + 1:], bench,
+                                 pressure_dependent=pressure_dependent)
         samples = friction_samples(held, bench)
         for direction in (1, -1):
             measured = median_sliding(samples, direction)
@@ -415,3 +420,41 @@ def leave_one_pressure_out(recordings, bench) -> list[dict]:
                          "direction": direction, "measured": measured,
                          "predicted": predicted, "error": predicted / measured - 1.0})
     return rows
+
+
+def compare_friction_models(recordings, bench) -> dict:
+    """The stick model (constant static and Coulomb forces) against seal friction (the
+    same, growing with the pressures) on the same friction tests.
+
+    For each: its fitted parameters' count, the RMS of the sliding residuals, Akaike's
+    and Schwarz's criteria of the sliding fit (Gaussian residuals: ``n ln(RSS / n) + 2 k``
+    and ``+ k ln n``), and, with three tests or more, the worst relative error of the
+    median sliding friction predicted at each test's pressure from the others (leave one
+    pressure out). A test's samples are correlated in time, so the criteria overstate
+    the evidence; the held-out pressure is the honest test, and decides."""
+    recordings = list(recordings)
+    out: dict = {}
+    for name, dependent in (("stick", False), ("seal", True)):
+        fit = fit_friction_tests(recordings, bench, pressure_dependent=dependent)
+        n = int(sum(np.count_nonzero(np.abs(t.v) > SLIDING) for t in fit.tests))
+        k = sum(1 for e in fit.estimates.values() if np.isfinite(e.stderr))
+        rss = max(n * fit.rms_sliding ** 2, 1e-300)
+        row = {"parameters": k, "sliding_samples": n, "rms_sliding_n": fit.rms_sliding,
+               "aic": float(n * np.log(rss / n) + 2 * k),
+               "bic": float(n * np.log(rss / n) + k * np.log(n))}
+        if len(recordings) >= 3:
+            errors = [r["error"] for r in leave_one_pressure_out(
+                recordings, bench, pressure_dependent=dependent)]
+            row["held_out_worst_error"] = float(np.max(np.abs(errors)))
+            row["held_out_median_error"] = float(np.median(np.abs(errors)))
+        out[name] = row
+    best_ic = min(("stick", "seal"), key=lambda m: out[m]["aic"])
+    decided = ("held_out_worst_error" in out["seal"])
+    preferred = (min(("stick", "seal"), key=lambda m: out[m]["held_out_worst_error"])
+                 if decided else best_ic)
+    out["preferred"] = preferred
+    out["preferred_by"] = "the held-out pressures" if decided else "AIC (fewer than 3 tests)"
+    out["preferred_by_aic"] = best_ic
+    out["note"] = ("the samples of a test are correlated in time: AIC and BIC overstate "
+                   "the evidence; the held-out pressure decides")
+    return out
