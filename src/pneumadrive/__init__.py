@@ -19,7 +19,7 @@ The public API, by step of an experiment:
 - measurement: :class:`SensorChain`
 - faults and the guard: :class:`Fault`, :class:`Guard`, :func:`fault_case` (the named
   cases of ``pneumadrive.faults.CASES``)
-- trajectories: :class:`Trajectory`, :class:`Move`
+- trajectories: :class:`Trajectory`, :class:`Move`, :class:`Wave` (a sine or a chirp)
 - experiments: :func:`load_scenario`, :func:`run_scenario`, :class:`Scenario`,
   :class:`Experiment`; campaigns over parameters and seeds: :func:`sweep`
 - results and figures: :class:`Result`, :class:`Event`, :func:`compute_metrics` with
@@ -51,7 +51,7 @@ _LAZY = {
     "friction_rig": "plant.rig",
     "SensorChain": "sensing.sensors",
     "Fault": "faults", "Guard": "faults", "fault_case": "faults",
-    "Move": "trajectory", "Trajectory": "trajectory",
+    "Move": "trajectory", "Trajectory": "trajectory", "Wave": "trajectory",
     "InitialState": "engine.simulate", "simulate": "engine.simulate",
     "Drive": "engine.steppable",
     "Event": "results.result", "Result": "results.result",
