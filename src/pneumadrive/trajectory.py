@@ -81,7 +81,7 @@ class Wave:
                              w[3] * g[0] + 3 * w[2] * g[1] + 3 * w[1] * g[2] + w[0] * g[3]])
 
     def peak_speed(self) -> float:
-        """An upper bound of |v| [m/s]: A (2 pi f_max + the fade's peak rate / A)."""
+        """An upper bound of the speed ``|v|`` [m/s]: ``A (2 pi f_max + 35 / (16 ramp))``."""
         f = max(self.frequency, self.frequency if self.frequency_end is None
                 else self.frequency_end)
         return abs(self.amplitude) * (2 * np.pi * f + PEAK_RATE / self.ramp)
