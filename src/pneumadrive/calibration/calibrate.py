@@ -144,8 +144,9 @@ def calibrate(recordings, *, bench=None, free=None, sensors="bench", validate=()
     if isinstance(validate, (str, Path)) or hasattr(validate, "kind"):
         validate = [validate]
     bench = default_bench() if bench is None else bench
-    if not isinstance(bench, Bench):
-        raise ParameterError(f"bench: expected a Bench, got {type(bench).__name__}")
+    from pneumadrive.errors import expect
+
+    expect(bench, Bench, "bench")
     if isinstance(sensors, str):
         if sensors not in ("bench", "ideal"):
             raise ParameterError(f"sensors = {sensors!r}: expected 'bench' or 'ideal'")

@@ -202,8 +202,9 @@ def initial_vector(bench: Bench, initial: InitialState, *, position: float = 0.0
 
 def check_run(bench, sample_time, substeps) -> None:
     """The checks every run of the plant makes of its bench, sample time and step."""
-    if not isinstance(bench, Bench):
-        raise ParameterError(f"bench: expected a Bench, got {type(bench).__name__}")
+    from pneumadrive.errors import expect
+
+    expect(bench, Bench, "bench")
     import numbers
 
     if isinstance(sample_time, bool) or not isinstance(sample_time, numbers.Real):
