@@ -433,12 +433,70 @@ def test_a_supply_fault_on_a_measured_map_and_a_level_above_the_supply_are_refus
     assert fig10.replace(**{"guard.clamp": "true"}).guard.clamp is True
 
 
-def test_faults_need_the_compiled_path(fig10):
-    exp = run(fig10)
-    with pytest.raises(ParameterError, match="faults, guard: need a built-in controller"):
-        simulate.simulate(fig10.bench, _controller(fig10), trajectory=fig10.trajectory,
-                          compiled=False, faults=(case("supply loss", 1.0),))
-    assert exp.metrics["max_dynamic_error_m"] > 0
+def _same_run(a, b, n=None):
+    """Every signal of a in b equal to the bit (the first n samples), and the events."""
+    for name in a.names:
+        if name in b.names:
+            np.testing.assert_array_equal(a[name][:n], b[name][:n], err_msg=name)
+    assert [(e.t, e.kind) for e in a.events] == [(e.t, e.kind) for e in b.events]
+
+
+@pytest.mark.parametrize("guard", [False, True])
+def test_every_fault_case_on_the_generic_path_is_the_compiled_run(bench_fig10, guard):
+    """The generic path (a Python controller around the compiled plant) takes the faults
+    and the guard at the same places as the compiled loop: the built-in controller through
+    it gives the compiled run to the bit, every case, on the bench chain."""
+    scn = bench_fig10
+    tripped = 0
+    for label in CASES:
+        args = dict(trajectory=scn.trajectory, sensors=scn.sensors,
+                    faults=(case(label, 13.0, end=15.0),), guard=Guard(enabled=guard))
+        compiled = simulate.simulate(scn.bench, _controller(scn), **args)
+        generic = simulate.simulate(scn.bench, _controller(scn), compiled=False, **args)
+        assert generic.info["path"] == "generic" and generic.info["faults"]
+        _same_run(compiled, generic)
+        assert compiled.info.get("guard") == generic.info.get("guard"), label
+        tripped += generic.info.get("guard") is not None
+    assert (tripped > 5) == guard  # the guard acted, on the generic path too
+
+
+def test_a_fault_acts_on_the_generic_path(fig10):
+    """A Python controller of one's own meets the fault: a seized P spool holds its
+    position whatever the commands."""
+    class Steady:  # a controller of one's own: reset(m, r), step(t, m, r)
+        def reset(self, m, r):
+            pass
+
+        def step(self, t, m, r):
+            return (2.0 if t < 13.0 else -2.0), 0.0
+
+    ctl = Steady()
+    res = simulate.simulate(fig10.bench, ctl, trajectory=fig10.trajectory,
+                            faults=(case("valve P stuck", 12.5),))
+    after = res.t >= 12.5 + 0.05
+    assert np.ptp(res["x_P"][after]) < 1e-12 * max(1.0, abs(res["x_P"][after][0]))
+    assert res["u_P"][after].max() == res["u_P"][after].min()  # the seized spool's command
+
+
+def test_open_loop_runs_take_the_plants_faults_and_refuse_the_sensors(fig10):
+    """Open loop: a supply loss empties the chamber the valve opens to supply, toward
+    P_E (from 7 bar to 1.6 bar in 2 s); a sensor fault or the guard is refused, nothing
+    measures."""
+    bench = fig10.bench
+    u = np.tile([3.0, -3.0], (3000, 1))
+    free = simulate.simulate(bench, u)
+    lost = simulate.simulate(bench, u, faults=(case("supply loss", 1.0),))
+    assert lost.info["faults"][0]["target"] == "supply"
+    np.testing.assert_array_equal(lost["p_P"][:1001], free["p_P"][:1001])
+    p_e = bench.supply.exhaust_pressure
+    assert lost["p_P"][-1] - p_e < 0.15 * (free["p_P"][-1] - p_e)
+    assert np.all(np.diff(lost["p_P"][1010:]) <= 0.0)  # emptying toward P_E
+    with pytest.raises(ParameterError, match="faults: position stuck at 1 s: an open-loop run"):
+        simulate.simulate(bench, u, faults=(case("position stuck", 1.0),))
+    with pytest.raises(ParameterError, match="guard: an open-loop run measures nothing"):
+        simulate.simulate(bench, u, guard=Guard(enabled=True))
+    with pytest.raises(ParameterError, match=r"faults\[0\]: expected a Fault"):
+        simulate.simulate(bench, u, faults=({"target": "supply"},))
 
 
 def _controller(scn: Scenario):

@@ -195,3 +195,31 @@ def test_fmi3_fmus_are_valid_and_run_scenario(fmus3, reference, tmp_path):
     np.testing.assert_array_equal(rows[:, 14], reference["ctrl_mode"])
     said = _master("badstep", fmus3[0])  # pythonfmu3 prints the log, fmpy raises
     assert "refused" in said and "whole number of samples" in said
+
+
+@pytest.mark.subprocess
+@pytest.mark.slow
+def test_a_scenarios_faults_act_in_its_drive_fmu(fmus, tmp_path):
+    """A scenario file with faults (a seized N spool, a load step) exported as a drive FMU:
+    the loop with the controller FMU is run_scenario's faulty run."""
+    from pneumadrive.experiments.scenario import _toml
+
+    scn = pn.load_scenario("paper-fig10").with_sensors(pn.SensorChain.ideal_sensors())
+    data = scn.to_dict()
+    data["faults"] = [{"target": "valve_n", "shape": "stuck", "start": 13.0},
+                      {"target": "load", "shape": "step", "level": 200.0, "start": 14.0}]
+    path = tmp_path / "faulty.toml"
+    path.write_text(_toml(data), encoding="utf-8")
+    drive = tmp_path / "faulty-drive.fmu"
+    assert main(["export-fmu", "drive", str(path), "--sensors", "ideal",
+                 "--out", str(drive)]) == 0
+    ref = pn.run_scenario(pn.load_scenario(path)).result
+    free = pn.run_scenario(scn).result
+    out = tmp_path / "faulty.npy"
+    _master("loop", drive, fmus[1], 16.0, out)
+    rows = np.load(out)
+    n = rows.shape[0]
+    assert n == 16001
+    assert np.max(np.abs(rows[:, 0] - ref["y"][:n])) <= 1e-12
+    assert np.max(np.abs(rows[:, 4] - ref["p_N"][:n])) <= 1e-6
+    assert np.max(np.abs(ref["y"][:n] - free["y"][:n])) > 1e-3  # the faults acted

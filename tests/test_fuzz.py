@@ -17,6 +17,7 @@ import pneumadrive as pn
 from pneumadrive.params import Bench
 from pneumadrive.plant.drive import characteristic
 from pneumadrive.experiments.scenario import _toml
+from pneumadrive.faults import CASES
 
 pytestmark = pytest.mark.fuzz
 
@@ -346,12 +347,15 @@ drive_values = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
     st.tuples(st.just("step"), drive_values, drive_values),
     st.tuples(st.just("steps"), st.integers(1, 200), st.floats(-10, 10)),
     st.tuples(st.just("snapshot")), st.tuples(st.just("restore")),
-    st.tuples(st.just("foreign")), st.tuples(st.just("result"))), max_size=12))
-def test_a_fuzzed_drive_session_steps_or_says_why_in_one_line(ops):
-    """Any sequence of steps (any values), snapshots, restores and results on a Drive:
-    finite measurements, or one line; never another exception."""
+    st.tuples(st.just("foreign")), st.tuples(st.just("result"))), max_size=12),
+       faults=st.lists(st.tuples(st.sampled_from(sorted(CASES)), st.floats(0.0, 0.5)),
+                       max_size=2))
+def test_a_fuzzed_drive_session_steps_or_says_why_in_one_line(ops, faults):
+    """Any sequence of steps (any values), snapshots, restores and results on a Drive with
+    any fault cases: finite measurements, or one line; never another exception."""
     bench = pn.default_bench()
-    drive = pn.Drive(bench, samples=400)
+    drive = pn.Drive(bench, samples=400, sensors=pn.SensorChain(seed=3),
+                     faults=[pn.fault_case(name, start) for name, start in faults])
     m = drive.reset()
     snapshots = []
     for op in ops:

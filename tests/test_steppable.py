@@ -101,3 +101,59 @@ def test_the_drive_closes_a_python_control_interconnection(setup):
         m = by_hand.step(K * (0.01 - m.y), -K * (0.01 - m.y))
     np.testing.assert_array_equal(resp.outputs, ys)
     assert resp.outputs[-1] > 0.005  # it went most of the way to the 10 mm reference
+
+
+@pytest.mark.parametrize("label", ["valve P stuck", "load step 200 N", "position drift",
+                                   "supply ramp to 3 bar in 2 s", "pressure n noise",
+                                   "velocity stuck"])
+def test_a_stepped_loop_with_a_fault_is_simulate_to_the_bit(setup, label):
+    """The Drive takes a fault where the compiled loop does: the plant's before the
+    sample is measured, the sensors' in the chain, a seized spool's in the commands."""
+    scn, model = setup
+    faults = (pn.fault_case(label, 1.5, end=3.0),)
+    drive = pn.Drive(scn.bench, substeps=scn.substeps, sensors=scn.sensors, faults=faults)
+    mine = _stepped(scn, model, drive)
+    ref = pn.simulate(scn.bench, build_controller(scn, model), trajectory=scn.trajectory,
+                      duration=N * 1e-3, substeps=scn.substeps, sensors=scn.sensors,
+                      faults=faults)
+    free = pn.simulate(scn.bench, build_controller(scn, model), trajectory=scn.trajectory,
+                       duration=N * 1e-3, substeps=scn.substeps, sensors=scn.sensors)
+    for name in ("y", "v", "p_P", "p_N", "x_P", "F_f", "mode", "y_meas", "v_meas",
+                 "p_N_meas"):
+        np.testing.assert_array_equal(mine[name], ref[name], err_msg=name)
+    np.testing.assert_array_equal(mine["u_P"][:-1], ref["u_P"][:-1])
+    assert [(e.t, e.kind) for e in mine.events] == [(e.t, e.kind) for e in ref.events]
+    assert mine.info["faults"] == ref.info["faults"]
+    assert any(not np.array_equal(mine[n], free[n]) for n in mine.names if n in free.names)
+
+
+def test_a_snapshot_holds_what_the_faults_hold(setup):
+    """Rewound to before a seizure, the spool seizes again where it is then; rewound into
+    it, it stays seized; the state vector (as_nlsys) carries the faults as well."""
+    scn, _ = setup
+    drive = pn.Drive(scn.bench, sensors=pn.SensorChain.ideal_sensors(),
+                     faults=(pn.fault_case("valve P stuck", 0.3),
+                             pn.fault_case("load step 200 N", 0.25, end=0.4)))
+    drive.reset()
+    for _ in range(200):
+        drive.step(1.0, -1.0)
+    before = drive.get_state()
+    first = [drive.step(2.0, -2.0) for _ in range(300)]
+    x_p = drive.state["x_P"]
+    inside = drive.get_state()
+    later = [drive.step(-3.0, 3.0) for _ in range(100)]
+    assert drive.state["x_P"] == x_p  # seized: the commands no longer move it
+    drive.set_state(before)
+    assert [drive.step(2.0, -2.0) for _ in range(300)] == first
+    drive.set_state(inside)
+    assert [drive.step(-3.0, 3.0) for _ in range(100)] == later
+    drive.set_state(before)
+    vec = drive.state_vector()
+    again = [drive.step(2.0, -2.0) for _ in range(300)]
+    drive.set_state_vector(vec)
+    assert [drive.step(2.0, -2.0) for _ in range(300)] == again == first
+    fresh = pn.Drive(scn.bench, sensors=pn.SensorChain.ideal_sensors())
+    with pytest.raises(pn.ParameterError, match="set_state: a snapshot of another Drive"):
+        fresh.set_state(before)
+    with pytest.raises(pn.ParameterError, match=r"faults\[0\]: expected a Fault"):
+        pn.Drive(scn.bench, faults=("valve P stuck",))

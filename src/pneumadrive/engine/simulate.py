@@ -34,8 +34,9 @@ from pneumadrive.plant.state import (DISCRETE, EVENT_BUFFER_FULL, EVENT_NAMES,
                                      TOO_MANY_EVENTS, XN, XN1, XN2, XP, XP1, XP2, V, Y)
 from pneumadrive.spare import Spare
 from pneumadrive.results.result import Event, Result
-from pneumadrive.faults import NO_FAULTS, check_faults, pack_faults, pack_guard
-from pneumadrive.faults.guard import trip_report
+from pneumadrive.faults import (NO_FAULTS, SENSOR_UNIT, Fault, Guard, check_faults, pack_faults,
+                                pack_guard)
+from pneumadrive.faults.guard import GUARD_MODE, trip_report
 from pneumadrive.sensing.sensors import SENSOR_MEMORY, SensorChain, noise_table, pack_sensors
 from pneumadrive.trajectory import Trajectory
 
@@ -294,11 +295,11 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
         kept, so memory stays flat in a long run; the Result's sample_time is then
         N Ts (the controller's stays Ts, in info) and n must be a multiple of N.
     faults : sequence of Fault
-        Faults injected into the run (:mod:`pneumadrive.faults`; a built-in controller
-        on the compiled path).
+        Faults injected into the run (:mod:`pneumadrive.faults`), on any path; in open
+        loop the plant's only (supply, valves, load: nothing is measured).
     guard : Guard, optional
-        The guard on the measurements (:class:`pneumadrive.faults.Guard`); off by
-        default. What it did is in ``info["guard"]``.
+        The guard on the measurements (:class:`pneumadrive.faults.Guard`), closed loop;
+        off by default. What it did is in ``info["guard"]``.
     stream : Stream, optional
         Stream the time series chunk by chunk (:class:`pneumadrive.engine.stream.Stream`: its
         CSV file, the figure's copy); the Result then holds only the signals the metrics
@@ -336,9 +337,24 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
     if record_every > 1 and not closed:
         raise ParameterError("record_every: only in closed loop (an open-loop run records "
                              "every sample)")
+    faults = tuple(faults or ())
+    for i, f in enumerate(faults):
+        if not isinstance(f, Fault):
+            raise ParameterError(f"faults[{i}]: expected a Fault (pneumadrive.Fault, "
+                                 f"pneumadrive.fault_case), got {type(f).__name__}")
+    if guard is not None and not isinstance(guard, Guard):
+        raise ParameterError(f"guard: expected a Guard, got {type(guard).__name__}")
+    check_faults(faults, bench, flow.name)
+    if faults:
+        info["faults"] = [f.to_dict() for f in faults]
     if not closed:
         if trajectory is not None:
             raise ParameterError("trajectory: only used with a controller (inputs has no step())")
+        sensed = [f.describe() for f in faults if f.target in SENSOR_UNIT]
+        if sensed or (guard is not None and guard.enabled):
+            raise ParameterError(f"{'faults: ' + sensed[0] if sensed else 'guard'}: an "
+                                 "open-loop run measures nothing; sensor faults and the "
+                                 "guard need a controller")
         if duration is not None and not isinstance(inputs, np.ndarray):
             check_memory(int(round(duration / sample_time)) + 1, len(SIGNALS.slots) + 3,
                          f"duration = {duration:g} s")
@@ -346,9 +362,14 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
         x, D, P, T, plant = initial_vector(bench, initial)
         out = SIGNALS.empty(cmds.shape[0] + 1)
         S = pack_sensors(SensorChain.ideal_sensors(), bench.cylinder.stroke, sample_time, substeps)
-        status, k = plant.run_open_loop(P, T, S, SENSOR_MEMORY.zeros(), x, D, cmds,
-                                        float(sample_time), substeps, out, ev_t, ev_kind,
-                                        ev_count)
+        if faults:
+            status, k = _open_loop_faulted(plant, P, T, S, x, D, cmds, float(sample_time),
+                                           substeps, out, ev_t, ev_kind, ev_count,
+                                           pack_faults(faults, bench, float(sample_time)))
+        else:
+            status, k = plant.run_open_loop(P, T, S, SENSOR_MEMORY.zeros(), x, D, cmds,
+                                            float(sample_time), substeps, out, ev_t, ev_kind,
+                                            ev_count)
         ctl = None
     else:
         if not isinstance(trajectory, Trajectory):
@@ -400,7 +421,6 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
         if every > 1 and spec is None:
             raise ParameterError("record_every: needs a built-in controller on the compiled "
                                  "path (the generic path records every sample)")
-        faults = tuple(faults or ())
         guarded = guard is not None and guard.enabled
         if stream is not None and (spec is None or every != 1):
             raise ParameterError("stream: needs a built-in controller on the compiled path, "
@@ -408,10 +428,6 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
         if stream is not None and stream.samples != n + 1:
             raise ParameterError(f"stream: made for {stream.samples} samples, the run has "
                                  f"{n + 1}")
-        if (faults or guarded) and spec is None:
-            raise ParameterError("faults, guard: need a built-in controller on the compiled "
-                                 "path (compiled=True)")
-        check_faults(faults, bench, flow.name)
         # neither: the loop is compiled without their hooks (run_closed_loop); either: with
         # both (two specialisations of the loop, not four)
         if faults or guarded:
@@ -419,8 +435,6 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
             GD, GM = pack_guard(guard, bench, float(sample_time))
         else:
             F, GD, GM = NO_FAULTS, None, None
-        if faults:
-            info["faults"] = [f.to_dict() for f in faults]
         info["path"] = "compiled" if spec is not None else "generic"
         if spec is not None:
             info["plug-ins"].update(law=spec.law.name, supervisor=spec.supervisor.name)
@@ -463,7 +477,9 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
             start_velocity_stage(S, SM, x[Y], x[V])
             status, k = _generic_loop(inputs, plant, P, T, x, D, S, SM, noise, ref,
                                       float(sample_time), substeps, out, ctl, ev_t, ev_kind,
-                                      ev_count)
+                                      ev_count, F, GD, GM)
+            if guarded:
+                info["guard"] = trip_report(GM, float(sample_time), GD)
     if status != OK:
         raise SimulationError(status_message(status, bench, sample_time, substeps),
                               time=(k + 1) * sample_time,
@@ -578,16 +594,51 @@ def _reference(trajectory: Trajectory, n: int, sample_time: float) -> np.ndarray
     return np.ascontiguousarray(trajectory.evaluate(np.arange(n + 1) * sample_time))
 
 
+def _open_loop_faulted(plant, P, T, S, x, D, cmds, sample_time, substeps, out, ev_t, ev_kind,
+                       ev_count, F):
+    """The open-loop run with the plant's faults F (the generic path's kernels, sample by
+    sample: run_open_loop is compiled without them)."""
+    n = cmds.shape[0]
+    Pc, Dc, Sc, SMc = cell(P), cell(D), cell(S), cell(SENSOR_MEMORY.zeros())
+    noise = np.zeros((4, n + 1))  # ideal sensors: what is measured is not kept
+    u_p = u_n = 0.0
+    for k in range(n + 1):
+        status = plant.plant_faults_measure(Pc, x, Dc, Sc, SMc, noise, k, F, sample_time,
+                                            ev_t, ev_kind, ev_count)[0]
+        if status != OK:
+            return status, k
+        if k == n:
+            break
+        u_p, u_n, _ = plant.plant_commands(Pc, F, None, None, k, 0.0, 0.0, 0.0, 0.0,
+                                           cmds[k, 0], cmds[k, 1], 0.0)
+        status = plant.plant_sample(Pc, T, Sc, SMc, x, Dc, k, u_p, u_n, sample_time, substeps,
+                                    out, ev_t, ev_kind, ev_count)
+        if status != OK:
+            return status, k
+    plant.plant_record(P, x, D, n, u_p, u_n, out)
+    return OK, n
+
+
 def _generic_loop(controller, plant, P, T, x, D, S, SM, noise, ref, sample_time, substeps, out,
-                  ctl, ev_t, ev_kind, ev_count):
-    """The closed loop in Python around the compiled plant, for any controller."""
+                  ctl, ev_t, ev_kind, ev_count, F=NO_FAULTS, GD=None, GM=None):
+    """The closed loop in Python around the compiled plant, for any controller, with the
+    faults F and the guard GD (memory GM) as the compiled loop has them (None: none)."""
     n = ref.shape[1] - 1
     monitor = getattr(controller, "monitor", None)
     u_p = u_n = 0.0
     Pc, Dc, Sc, SMc = cell(P), cell(D), cell(S), cell(SM)
+    GDc, GMc = (cell(GD), cell(GM)) if GD is not None else (None, None)
+    hooks = F is not None or GD is not None
     refs = ref.T.tolist()
     for k in range(n + 1):
-        m = Measurement(*plant.plant_measure(Pc, x, Dc, Sc, SMc, noise, k, NO_FAULTS))
+        if hooks:
+            status, *reading = plant.plant_faults_measure(
+                Pc, x, Dc, Sc, SMc, noise, k, F, sample_time, ev_t, ev_kind, ev_count)
+            if status != OK:
+                return status, k
+            m = Measurement(*reading)
+        else:
+            m = Measurement(*plant.plant_measure(Pc, x, Dc, Sc, SMc, noise, k, NO_FAULTS))
         r = Reference(*refs[k])
         t = k * sample_time
         where = "reset"
@@ -602,10 +653,16 @@ def _generic_loop(controller, plant, P, T, x, D, S, SM, noise, ref, sample_time,
             raise SimulationError(f"the controller's {where} raised {type(exc).__name__}: "
                                   f"{exc}", time=t, state=STATE.as_dict(x)) from exc
         u_p, u_n = _commands(value, t, x)
+        tripped = False
+        if hooks:
+            u_p, u_n, tripped = plant.plant_commands(Pc, F, GDc, GMc, k, m.y, m.v, m.p_P,
+                                                     m.p_N, u_p, u_n, r.y_d)
         # CONTROL_SIGNALS: the reference, the supervisor's (mode, p_P_d, p_N_d), then
         # the measurement, in declaration order
         ctl[:3, k] = ref[:3, k]
         ctl[3:6, k] = monitor() if monitor else (0.0, 0.0, 0.0)
+        if tripped:
+            ctl[3, k] = GUARD_MODE
         ctl[6:, k] = m
         if k == n:
             break

@@ -16,11 +16,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from pneumadrive.control.base import Measurement
-from pneumadrive.faults import NO_FAULTS
+from pneumadrive.faults import NO_FAULTS, Fault, check_faults, pack_faults
 from pneumadrive.errors import ParameterError, SimulationError
 from pneumadrive.layout import cell
 from pneumadrive.engine.loop.signals import SIGNALS
 from pneumadrive.params import Bench
+from pneumadrive.plant.drive import plant_plugins
 from pneumadrive.plant.state import DISCRETE, EVENT_NAMES, OK, STATE, V, Y
 from pneumadrive.results.result import Event, Result
 from pneumadrive.sensing.sensors import (SENSOR_MEMORY, SensorChain, noise_table, pack_sensors,
@@ -42,6 +43,12 @@ class DriveState:
     events: int
     measurement: Measurement
     owner: int = 0  #: the id() of the Drive it was taken of
+    faults: np.ndarray | None = None  #: the faults' records (what they hold), if any
+    plant: tuple = ()  #: the plant record's slots the faults change (_FAULTED), if any
+
+
+#: the slots of the plant's record that the faults set (faults.kernels, plant_faults)
+_FAULTED = ("p_supply", "f_ext", "q_gain_p", "q_gain_n")
 
 
 class Drive:
@@ -62,13 +69,25 @@ class Drive:
         The run's length, if known: the buffers are allocated once and a step past it
         is refused; otherwise they grow as the drive goes. The numbers are the same
         either way.
+    faults : sequence of Fault, optional
+        Faults injected as in :func:`~pneumadrive.simulate` (:mod:`pneumadrive.faults`):
+        the plant's at each sample before it is measured, the sensors' in the
+        measurement, a seized spool's in the commands :meth:`step` applies. The guard is
+        the controller's side, and yours here.
     """
 
     def __init__(self, bench: Bench, *, sample_time: float = DEFAULT_SAMPLE_TIME,
                  substeps: int = DEFAULT_SUBSTEPS, sensors: SensorChain | None = None,
                  initial: InitialState | None = None, samples: int | None = None,
-                 max_events: int = 100_000):
+                 max_events: int = 100_000, faults=()):
         check_run(bench, sample_time, substeps)
+        faults = tuple(faults or ())
+        for i, f in enumerate(faults):
+            if not isinstance(f, Fault):
+                raise ParameterError(f"faults[{i}]: expected a Fault (pneumadrive.Fault, "
+                                     f"pneumadrive.fault_case), got {type(f).__name__}")
+        check_faults(faults, bench, plant_plugins(bench)[1].name)
+        self.faults = faults
         sample_time, substeps = float(sample_time), int(substeps)
         if samples is not None and (isinstance(samples, bool) or not isinstance(samples, int)
                                     or samples < 1):
@@ -95,6 +114,8 @@ class Drive:
         self._SM = SENSOR_MEMORY.zeros()
         start_velocity_stage(self._S, self._SM, x[Y], x[V])
         self._cells = (cell(P), cell(D), cell(self._S), cell(self._SM))
+        self._F = (pack_faults(self.faults, self.bench, self.sample_time) if self.faults
+                   else NO_FAULTS)
         n = (self.samples or 4096) + 1
         self._out = SIGNALS.empty(n)
         self._meas = np.empty((n, len(MEASURED)))
@@ -119,6 +140,9 @@ class Drive:
             raise ParameterError(f"step: the drive was made for samples = {self.samples}")
         self._grow(self.k + 2)
         Pc, Dc, Sc, SMc = self._cells
+        if self._F is not None:  # a seized spool's commands
+            u_p, u_n, _ = self._plant.plant_commands(Pc, self._F, None, None, self.k, 0.0,
+                                                     0.0, 0.0, 0.0, u_p, u_n, 0.0)
         status = self._plant.plant_sample(Pc, self._T, Sc, SMc, self._x, Dc, self.k, u_p, u_n,
                                           self.sample_time, self.substeps, self._out,
                                           self._ev_t, self._ev_kind, self._ev_count)
@@ -134,8 +158,19 @@ class Drive:
 
     def _measure(self) -> Measurement:
         Pc, Dc, Sc, SMc = self._cells
-        m = Measurement(*self._plant.plant_measure(Pc, self._x, Dc, Sc, SMc, self._noise,
-                                                   self.k, NO_FAULTS))
+        if self._F is None:
+            m = Measurement(*self._plant.plant_measure(Pc, self._x, Dc, Sc, SMc, self._noise,
+                                                       self.k, NO_FAULTS))
+        else:  # the plant's faults at this sample, then the faulty chain
+            status, *reading = self._plant.plant_faults_measure(
+                Pc, self._x, Dc, Sc, SMc, self._noise, self.k, self._F, self.sample_time,
+                self._ev_t, self._ev_kind, self._ev_count)
+            if status != OK:
+                raise SimulationError(status_message(status, self.bench, self.sample_time,
+                                                     self.substeps),
+                                      time=self.k * self.sample_time,
+                                      state=STATE.as_dict(self._x))
+            m = Measurement(*reading)
         self._meas[self.k] = m
         self.measurement = m
         return m
@@ -192,9 +227,12 @@ class Drive:
 
     def get_state(self) -> DriveState:
         """A snapshot to come back to with :meth:`set_state` (to branch or rewind)."""
+        faulted = self._F is not None
         return DriveState(self.k, self._x.copy(), DISCRETE.copy(self._D),
                           SENSOR_MEMORY.copy(self._SM), int(self._ev_count[0]),
-                          self.measurement, id(self))
+                          self.measurement, id(self),
+                          self._F.copy() if faulted else None,
+                          tuple(float(self._P[n]) for n in _FAULTED) if faulted else ())
 
     def set_state(self, snapshot: DriveState) -> None:
         """Back to a snapshot of this drive: later samples and events are forgotten."""
@@ -204,6 +242,11 @@ class Drive:
             raise ParameterError("set_state: a snapshot of another Drive (a snapshot holds "
                                  "this drive's own bench, chain and event records)")
         x = np.asarray(snapshot.x)
+        if (self._F is None) != (snapshot.faults is None) or (
+                self._F is not None and (snapshot.faults.shape != self._F.shape
+                                         or len(snapshot.plant) != len(_FAULTED))):
+            raise ParameterError("set_state: a damaged snapshot (its faults are not this "
+                                 "drive's)")
         if x.shape != self._x.shape or not np.all(np.isfinite(x)):
             raise ParameterError("set_state: a damaged snapshot (its state is not this "
                                  "drive's, or not finite)")
@@ -218,6 +261,10 @@ class Drive:
         for name in SENSOR_MEMORY.names:
             self._SM[name] = snapshot.sensor_memory[name]
         self._ev_count[0] = snapshot.events
+        if self._F is not None:  # in place too
+            self._F[:] = snapshot.faults
+            for name, value in zip(_FAULTED, snapshot.plant):
+                self._P[name] = value
         self._now = None
         self.measurement = snapshot.measurement
         self._meas[self.k] = snapshot.measurement
@@ -225,11 +272,15 @@ class Drive:
     # --- as a python-control system ---
     def state_vector(self) -> np.ndarray:
         """The drive's whole state as floats: the plant state, its modes, the chain's
-        memory, the sample index and the current measurement (for :meth:`as_nlsys`)."""
+        memory, the sample index, what the faults hold (if any) and the current
+        measurement (for :meth:`as_nlsys`)."""
+        faulted = [] if self._F is None else [
+            *self._F["on"].astype(float), *self._F["held"], *(float(self._P[n])
+                                                             for n in _FAULTED)]
         return np.concatenate([
             self._x, [float(self._D["mode"]), float(self._D["stop"])],
             [float(self._SM[n]) for n in SENSOR_MEMORY.names],
-            [float(self.k), float(self._ev_count[0])], list(self.measurement)])
+            [float(self.k), float(self._ev_count[0])], faulted, list(self.measurement)])
 
     def set_state_vector(self, vec) -> None:
         """Back to a state given by :meth:`state_vector`."""
@@ -240,8 +291,16 @@ class Drive:
         for i, name in enumerate(SENSOR_MEMORY.names):
             self._SM[name] = vec[nx + 2 + i]
         self.k, self._ev_count[0] = int(vec[nx + 2 + nm]), int(vec[nx + 3 + nm])
+        at = nx + 4 + nm
+        if self._F is not None:
+            nf = self._F.shape[0]
+            self._F["on"] = vec[at:at + nf] != 0.0
+            self._F["held"] = vec[at + nf:at + 2 * nf]
+            for i, name in enumerate(_FAULTED):
+                self._P[name] = vec[at + 2 * nf + i]
+            at += 2 * nf + len(_FAULTED)
         self._now = None
-        self.measurement = Measurement(*vec[nx + 4 + nm:])
+        self.measurement = Measurement(*vec[at:])
         self._meas[self.k] = self.measurement
 
     def as_nlsys(self, name: str = "drive"):
@@ -287,6 +346,8 @@ class Drive:
                       "p_N_meas": "Pa"})
         info = {"substeps": self.substeps, "sample_time": self.sample_time, "path": "steppable",
                 "sensors": "ideal" if self.sensors.ideal else f"bench (seed {self.sensors.seed})"}
+        if self.faults:
+            info["faults"] = [f.to_dict() for f in self.faults]
         return Result(t=np.arange(n + 1) * self.sample_time, signals=signals, units=units,
                       events=self.events, sample_time=self.sample_time, info=info)
 

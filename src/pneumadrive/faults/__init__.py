@@ -27,9 +27,10 @@ load          step                   an external force ``level`` [N] along +y on
                                      carriage
 ============  =====================  =======================================================
 
-The faults act inside the compiled loop (:mod:`pneumadrive.faults.kernels`): the plant's
-record is changed at the sample (P_S, F_ext, a chamber's flow gain), the spool's state at
-a seizure, the readings inside the measurement chain.
+The faults act inside the compiled kernels (:mod:`pneumadrive.faults.kernels`), on every
+path (the compiled loop, the generic path, an open-loop run, the stepped Drive, a drive
+FMU): the plant's record is changed at the sample (P_S, F_ext, a chamber's flow gain),
+the spool's state at a seizure, the readings inside the measurement chain.
 """
 
 from __future__ import annotations

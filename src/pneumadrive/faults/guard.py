@@ -55,6 +55,8 @@ GUARD_REASONS = {
 SAFE_STATES = ("hold", "exhaust", "dump")
 #: GUARD.safe of the dump valve's safe state (the loop vents the plant's supply line)
 SAFE_DUMP = SAFE_STATES.index("dump")
+#: ctrl_mode recorded while the guard holds the safe state
+GUARD_MODE = -1.0
 
 
 @dataclass(frozen=True)

@@ -154,8 +154,8 @@ class Adapter:
 
 
 class DriveCore(Core):
-    """The drive: the scenario's bench, sample time, Runge-Kutta steps and measurement
-    chain, as :class:`pneumadrive.Drive`."""
+    """The drive: the scenario's bench, sample time, Runge-Kutta steps, measurement
+    chain and faults, as :class:`pneumadrive.Drive`."""
 
     kind = "drive"
 
@@ -178,7 +178,8 @@ class DriveCore(Core):
         if self.stop is not None:
             samples = max(1, int(round((self.stop - self.t0) / self.sample_time)))
         self.drive = Drive(bench, sample_time=self.sample_time, substeps=scn.substeps,
-                           sensors=sensors, initial=initial, samples=samples)
+                           sensors=sensors, initial=initial, samples=samples,
+                           faults=scn.faults)
         self._publish(self.drive.measurement)
 
     def advance(self, current_time, step_size):

@@ -7,7 +7,7 @@ control modules; numba caches that module.
 # <plug-ins>
 # </plug-ins>
 from pneumadrive.jit.dispatcher import kernel
-from pneumadrive.faults.guard import guard_step, safe_plant
+from pneumadrive.faults.guard import GUARD_MODE, guard_step, safe_plant
 from pneumadrive.faults.kernels import stuck_commands
 from pneumadrive.engine.loop.signals import CTL
 from pneumadrive.plant.state import OK, Y, V
@@ -28,10 +28,6 @@ def record_control(ctl, k, ref, H, y, v, a, p_p, p_n):
     ctl[CTL.a_meas, k] = a
     ctl[CTL.p_P_meas, k] = p_p
     ctl[CTL.p_N_meas, k] = p_n
-
-
-#: ctrl_mode recorded while the guard holds the safe state
-GUARD_MODE = -1.0
 
 
 @kernel(nogil=True)  # a streamed run's writer thread formats while a chunk runs

@@ -32,8 +32,9 @@ from pneumadrive.plant.state import (EVENT_BUFFER_FULL, EVENT_NOT_LOCATED, EVENT
                                      MAX_EVENTS_PER_STEP,
                                      NON_FINITE, NON_POSITIVE_PRESSURE, NX, OK, PN, PP,
                                      TOO_MANY_EVENTS, V, XN, XP, Y, Z)
+from pneumadrive.faults.guard import guard_step, safe_plant
 from pneumadrive.faults.kernels import (T_LOAD, T_SUPPLY, T_VALVE_N, T_VALVE_P, V_BLOCKED,
-                                        supply_pressure)
+                                        stuck_commands, supply_pressure)
 from pneumadrive.sensing.sensors import measure, velocity_stage
 
 # event 0 (below, the first event function) as an int64, not a literal: numba compiles a
@@ -341,6 +342,40 @@ def plant_measure(Pc, state, Dc, Sc, SMc, noise, k, F):
     P, D, S, SM = Pc[0], Dc[0], Sc[0], SMc[0]
     x = _as_tuple(state)
     return measure_plant(S, SM, noise, k, x, acceleration(x, D, P), F, k, 0.0)
+
+
+@kernel
+def plant_faults_measure(Pc, state, Dc, Sc, SMc, noise, k, F, sample_time, ev_t, ev_kind,
+                         ev_count):
+    """The generic path's and the Drive's sample k with faults F, as the compiled loop
+    begins it: the plant's faults (:func:`plant_faults`), then the measurement with the
+    sensors' faults. Returns (status, y, v, a, p_P, p_N)."""
+    P, D, S, SM = Pc[0], Dc[0], Sc[0], SMc[0]
+    x = _as_tuple(state)
+    status, x = plant_faults(F, P, x, D, k, k * sample_time, ev_t, ev_kind, ev_count)
+    store(state, x)
+    y, v, a, p_p, p_n = measure_plant(S, SM, noise, k, x, acceleration(x, D, P), F, k,
+                                      sample_time)
+    return status, y, v, a, p_p, p_n
+
+
+@kernel
+def plant_commands(Pc, F, GDc, GMc, k, y, v, p_p, p_n, u_p, u_n, y_d):
+    """The generic path's commands at sample k as the compiled loop makes them of the
+    controller's (u_p, u_n): the guard GD (memory GM; its safe state, the dump valve and
+    the clamp), then a seized spool's (faults F). Either may be None. Returns (u_P, u_N,
+    the guard has tripped)."""
+    tripped = False
+    if GDc is not None:
+        GD, GM = GDc[0], GMc[0]
+        if GD.enabled:
+            u_p, u_n = guard_step(GD, GM, k, y, v, p_p, p_n, u_p, u_n, y_d)
+            if GM.tripped:
+                safe_plant(GD, GM, Pc[0], k)
+        tripped = GM.tripped
+    if F is not None:
+        u_p, u_n = stuck_commands(F, k, u_p, u_n)
+    return u_p, u_n, tripped
 
 
 @kernel
