@@ -19,7 +19,9 @@ The public API, by step of an experiment:
 - measurement: :class:`SensorChain`
 - faults and the guard: :class:`Fault`, :class:`Guard`, :func:`fault_case` (the named
   cases of ``pneumadrive.faults.CASES``)
-- trajectories: :class:`Trajectory`, :class:`Move`, :class:`Wave` (a sine or a chirp)
+- trajectories: :class:`Trajectory`, :class:`Move` (a move, or with a blend a
+  constant-speed ramp), :class:`Wave` (a sine or a chirp), :class:`RecordedReference` (a
+  reference read from a CSV file)
 - experiments: :func:`load_scenario`, :func:`run_scenario`, :class:`Scenario`,
   :class:`Experiment`; campaigns over parameters and seeds: :func:`sweep`
 - results and figures: :class:`Result`, :class:`Event`, :func:`compute_metrics` with
@@ -52,6 +54,7 @@ _LAZY = {
     "SensorChain": "sensing.sensors",
     "Fault": "faults", "Guard": "faults", "fault_case": "faults",
     "Move": "trajectory", "Trajectory": "trajectory", "Wave": "trajectory",
+    "RecordedReference": "trajectory",
     "InitialState": "engine.simulate", "simulate": "engine.simulate",
     "Drive": "engine.steppable",
     "Event": "results.result", "Result": "results.result",

@@ -456,7 +456,7 @@ def _bench(ref, base: Path | None) -> Bench:
     raise ParameterError(f"bench = {ref!r}: expected \"default\", a file name or a table")
 
 
-_MOVE = re.compile(r"trajectory\.moves(?:\[(\d+)\])?\.(start|duration|to)")
+_MOVE = re.compile(r"trajectory\.moves(?:\[(\d+)\])?\.(start|duration|to|blend)")
 
 
 def _change_moves(data: dict, dotted: str, value) -> None:
@@ -526,7 +526,8 @@ def _parse(data: dict, *, base: Path | None, bench: Bench | None = None) -> Scen
         title=str(data.get("title", name)),
         description=str(data.get("description", "")),
         bench=bench,
-        trajectory=Trajectory.from_dict(data["trajectory"], half_stroke=bench.cylinder.stroke / 2),
+        trajectory=Trajectory.from_dict(data["trajectory"], half_stroke=bench.cylinder.stroke / 2,
+                                        base=base),
         controller=ControllerSpec.from_dict(data["controller"]),
         sample_time=parse_quantity("simulation.sample_time",
                                    sim.get("sample_time", DEFAULT_SAMPLE_TIME), "s"),

@@ -109,6 +109,10 @@ def export_fmu(kind: str, scenario, out, *, fmi: str = "2.0", overwrite: bool = 
             shutil.copy2(map_path, src / "flow_map.csv")
             data["bench"]["flow"]["map_file"] = "flow_map.csv"
             files.append(src / "flow_map.csv")
+        if scn.trajectory.recorded is not None:  # a reference from a file goes inside too
+            shutil.copy2(scn.trajectory.recorded.path, src / "reference.csv")
+            data["trajectory"]["file"] = "reference.csv"
+            files.append(src / "reference.csv")
         (src / "scenario.toml").write_text(_toml(data), encoding="utf-8")
         Scenario.from_dict(data, base=src)  # the FMU will read exactly this
         (src / "export.json").write_text(json.dumps(
