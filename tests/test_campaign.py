@@ -191,5 +191,7 @@ def test_kept_series_are_the_runs_results(tmp_path):
     with np.load(tmp_path / "k" / "series" / "run-000001.npz") as kept:
         np.testing.assert_array_equal(kept["y"], result["y"])
         np.testing.assert_array_equal(kept["t"], result.t)
+        assert [(float(a), str(b)) for a, b in zip(kept["events_t"], kept["events_kind"])] \
+            == [(e.t, e.kind) for e in result.events]
     with pytest.raises(pn.ParameterError, match="--keep-series: needs --out"):
         sweep("paper-fig10", {STRIBECK: "120"}, keep_series=True)

@@ -220,7 +220,7 @@ class RecordedReference:
         return out.reshape((4,) + shape)
 
     def peak_speed(self) -> float:
-        """|v_d|'s largest value [m/s], on a grid four times finer than the samples."""
+        """The largest ``|v_d|`` [m/s], on a grid four times finer than the samples."""
         peak = 0.0
         for t0, t1, spline in self.splines:
             grid = np.linspace(t0, t1, 4 * max(2, int(np.sum((self.times >= t0)

@@ -51,6 +51,8 @@ class Calibration:
     figures: list = field(default_factory=list, repr=False)
     #: friction tests: the stick and seal models compared (compare_friction_models)
     models: dict | None = None
+    #: each recording against the model, for the interactive report (report=True)
+    series: list | None = field(default=None, repr=False)
 
     def unpinned(self) -> dict[str, str]:
         """The parameters the data cannot pin, with why."""
@@ -87,6 +89,11 @@ class Calibration:
                     _write_csv(tmp / "validation" / f"{name}.csv", t, signals)
             for name, figure in self.figures:
                 figure.savefig(tmp / name, dpi=100)
+            if self.series is not None:
+                from pneumadrive.calibration.report import build_calibration_html
+
+                (tmp / "report.html").write_text(build_calibration_html(self, self.series),
+                                                 encoding="utf-8")
         return Path(out)
 
 
@@ -125,7 +132,8 @@ def _load(recordings) -> list[Recording]:
 
 
 def calibrate(recordings, *, bench=None, free=None, sensors="bench", validate=(),
-              progress: bool = True, figures: bool = True) -> Calibration:
+              progress: bool = True, figures: bool = True,
+              report: bool = False) -> Calibration:
     """Fit the bench to ``recordings`` (paths or :class:`Recording`), all drive
     recordings or all friction tests.
 
@@ -134,7 +142,9 @@ def calibrate(recordings, *, bench=None, free=None, sensors="bench", validate=()
     recordings default to :data:`pneumadrive.calibration.drive.DEFAULT_FREE`; friction
     tests fit the seal model's own set); ``sensors``: ``"bench"`` (the bench's chain,
     what a real recording went through) or ``"ideal"``, or a SensorChain; ``validate``:
-    held-out recordings, scored with the fitted bench.
+    held-out recordings, scored with the fitted bench; ``report``: also keep each
+    recording against the fitted model, so that :meth:`Calibration.write` writes the
+    interactive ``report.html`` (the ``report`` extra: plotly).
     """
     from pneumadrive.params import Bench, default_bench
     from pneumadrive.sensing.sensors import SensorChain
@@ -169,8 +179,20 @@ def calibrate(recordings, *, bench=None, free=None, sensors="bench", validate=()
             raise ParameterError("--free: a friction test fits the seal model's parameters "
                                  "(its static and Coulomb forces, their pressure gains, the "
                                  "Stribeck constant and a viscous term); nothing to choose")
-        return _calibrate_friction(fitted_recs, held_out, bench, figures)
-    return _calibrate_drive(fitted_recs, held_out, bench, free, chain, progress, figures)
+        cal = _calibrate_friction(fitted_recs, held_out, bench, figures)
+        if report:
+            from pneumadrive.calibration import friction_tests as _friction
+            from pneumadrive.calibration.report import friction_series
+
+            cal.series = friction_series(_friction.fit_friction_tests(fitted_recs, bench),
+                                         held_out, bench)
+        return cal
+    cal = _calibrate_drive(fitted_recs, held_out, bench, free, chain, progress, figures)
+    if report:
+        from pneumadrive.calibration.report import drive_series
+
+        cal.series = drive_series(fitted_recs, held_out, cal.bench, chain)
+    return cal
 
 
 def _calibrate_drive(recs, held_out, bench, free, chain, progress, figures) -> Calibration:

@@ -52,6 +52,10 @@ EXAMPLES = {
                   "pneumadrive sweep no-stick-slip --bench mydrive/bench.toml --seeds 200 "
                   "--out mycure"],
     "warmup": ["pneumadrive warmup", "pneumadrive warmup paper-fig10 --show"],
+    "report": ["pneumadrive run paper-fig10 --out out/fig10 && pneumadrive report out/fig10",
+               "pneumadrive run paper-fig10 --report --out out/fig10-report",
+               "pneumadrive sweep paper-fig10 --seeds 200 --out out/fig10-seeds && "
+               "pneumadrive report out/fig10-seeds --run 17"],
     "export-fmu": ["pneumadrive export-fmu drive paper-fig10 --out drive.fmu",
                    "pneumadrive export-fmu controller paper-fig10 --fmi 3 --out controller.fmu"],
     "bench": ["pneumadrive bench > mybench.toml",
@@ -285,6 +289,8 @@ def _run(args, figures, ahead) -> int:
     from pneumadrive.experiments.scenario import check_record_every
 
     check_record_every(scn, args.record_every)
+    if args.report:
+        _need_report()
     folder = OutputFolder(args.out, overwrite=args.overwrite)  # checked before running
     with folder as tmp:
         print(f"running {scn.name} ({scn.trajectory.end:g} s simulated)...", file=sys.stderr)
@@ -297,6 +303,12 @@ def _run(args, figures, ahead) -> int:
         paths = _write_experiment(exp, tmp, figures, formats, stream=stream)
         figures.finish()
         m = exp.metrics
+        if args.report:
+            from pneumadrive.results.interactive import load_run, write_report
+
+            result = exp.result if stream is None else load_run(tmp)[0]  # streamed: the file
+            paths.append(write_report(result, tmp / "report.html", metrics=m,
+                                      scenario=exp.scenario.to_dict()))
         spread = None
         if args.seeds > 1:
             runs = [m]
@@ -320,6 +332,39 @@ def _run(args, figures, ahead) -> int:
           + _fault_text(m) + f"wrote {', '.join(str(p) for p in paths)}")
     if spread is not None:
         print(spread_table(spread, args.seeds))
+    return 0
+
+
+def _need_report() -> None:
+    import importlib.util
+
+    if importlib.util.find_spec("plotly") is None:
+        raise ParameterError("--report: the interactive report needs plotly (pip install "
+                             "'pneumadrive[report]')")
+
+
+def _cmd_report(args) -> int:
+    from pneumadrive.results.interactive import load_run, write_report
+
+    _need_report()
+    if (Path(args.folder) / "campaign.json").is_file():
+        from pneumadrive.experiments.campaign.report import write_campaign_report
+
+        path = write_campaign_report(args.folder, runs=args.run or (), out=args.out,
+                                     overwrite=args.overwrite)
+        built = [f"reports/run-{r:06d}.html" for r in args.run or ()]
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB"
+              + (f"; and {', '.join(built)}" if built else "") + "; open it in a browser)")
+        return 0
+    if args.run:
+        raise ParameterError(f"--run: {args.folder} holds a run, not a campaign (no "
+                             "campaign.json)")
+    result, metrics, scenario = load_run(args.folder)
+    out = Path(args.out) if args.out else Path(args.folder) / "report.html"
+    path = write_report(result, out, metrics=metrics, scenario=scenario,
+                        overwrite=args.overwrite)
+    print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB, {result.t.size:,} samples over "
+          f"{result.t[-1] - result.t[0]:g} s; open it in a browser)")
     return 0
 
 
@@ -498,11 +543,15 @@ def _cmd_calibrate(args) -> int:
     from pneumadrive.io.outfolder import OutputFolder
 
     OutputFolder(args.out, overwrite=args.overwrite)  # the folder checked before fitting
+    if args.report:
+        _need_report()
     cal = calibrate(args.recordings, bench=_bench(args.bench) if args.bench else None,
-                    free=args.free, sensors=args.sensors, validate=args.validate or ())
+                    free=args.free, sensors=args.sensors, validate=args.validate or (),
+                    report=args.report)
     cal.write(args.out, overwrite=args.overwrite)
     print(f"{cal.summary()}; wrote {Path(args.out) / 'bench.toml'}, "
-          f"{Path(args.out) / 'calibration.json'}")
+          f"{Path(args.out) / 'calibration.json'}"
+          + (f", {Path(args.out) / 'report.html'}" if args.report else ""))
     return 0 if cal.converged else 1
 
 
@@ -601,9 +650,23 @@ def build_parser() -> argparse.ArgumentParser:
                      help="keep every Nth sample only (long runs: memory stays flat; the "
                      "metrics are taken on the kept samples)")
     run.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
+    run.add_argument("--report", action="store_true",
+                     help="also write report.html, the run to explore in a browser (the "
+                     "report extra: plotly)")
     run.add_argument("--allow-poor-fit", action="store_true",
                      help="run on a control model whose fit has R^2 below 0.96")
     run.set_defaults(func=_cmd_run)
+    rep = sub.add_parser("report", help="an interactive HTML report of a run's folder, to "
+                         "explore in a browser")
+    rep.add_argument("folder", help="the folder `pneumadrive run ... --out` or `sweep ... "
+                     "--out` wrote")
+    rep.add_argument("--out", help="the report's file (default FOLDER/report.html)")
+    rep.add_argument("--run", type=int, action="append", metavar="ID",
+                     help="a campaign's run to build the report of too (its kept series, or "
+                     "the run again), linked from the campaign's; repeatable")
+    rep.add_argument("--overwrite", action="store_true",
+                     help="replace a report written before (never another file)")
+    rep.set_defaults(func=_cmd_report)
     cmp_ = sub.add_parser("compare", help="run scenarios and print one table with the paper's values")
     cmp_.add_argument("--bench", help=_BENCH)
     cmp_.add_argument("scenarios", nargs="+", help="scenario files or built-in names")
@@ -671,6 +734,9 @@ def build_parser() -> argparse.ArgumentParser:
     cal.add_argument("--validate", nargs="+", metavar="RECORDING",
                      help="held-out recordings: scored with the fitted bench, never fitted")
     cal.add_argument("--overwrite", action="store_true", help=_OVERWRITE)
+    cal.add_argument("--report", action="store_true",
+                     help="also write report.html: each recording against the model, the "
+                     "intervals, the correlations (the report extra: plotly)")
     cal.set_defaults(func=_cmd_calibrate)
     w = sub.add_parser("warmup", help="compile the kernels of the shipped scenarios ahead of "
                        "time (for images and clusters)")

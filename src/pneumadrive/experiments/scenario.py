@@ -35,6 +35,7 @@ from pneumadrive.params import Bench, _q, _Section, default_bench
 from pneumadrive.results.result import Result
 from pneumadrive.sensing.sensors import SensorChain
 from pneumadrive.engine.simulate import DEFAULT_SAMPLE_TIME, DEFAULT_SUBSTEPS, InitialState, simulate
+from pneumadrive.io.tomlwrite import toml_text as _toml
 from pneumadrive.trajectory import Trajectory
 from pneumadrive.units import format_quantity, parse_quantity
 
@@ -542,42 +543,6 @@ def _parse(data: dict, *, base: Path | None, bench: Bench | None = None) -> Scen
     )
 
 
-def _toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, float)):
-        return repr(v)
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    raise TypeError(f"cannot write {v!r} as TOML")
-
-
-def _toml(data: dict) -> str:
-    """A minimal TOML writer for a scenario's data: scalars, tables, arrays of tables."""
-    lines: list[str] = []
-
-    def table(prefix: str, d: dict) -> None:
-        scalars = {k: v for k, v in d.items() if not isinstance(v, dict)
-                   and not (isinstance(v, list) and v and isinstance(v[0], dict))}
-        if prefix:
-            lines.append(f"\n[{prefix}]")
-        for k, v in scalars.items():
-            lines.append(f"{k} = {_toml_value(v)}")
-        for k, v in d.items():
-            if isinstance(v, dict):
-                table(f"{prefix}.{k}" if prefix else k, v)
-            elif isinstance(v, list) and v and isinstance(v[0], dict):
-                for item in v:
-                    lines.append(f"\n[[{prefix}.{k}]]" if prefix else f"\n[[{k}]]")
-                    for kk, vv in item.items():
-                        lines.append(f"{kk} = {_toml_value(vv)}")
-
-    table("", data)
-    return "\n".join(lines).lstrip("\n") + "\n"
-
-
 def build_controller(scn: Scenario, model: ControlModel):
     """The scenario's controller, on the identified model."""
     return scn.controller.build(scn.bench, model, scn.sample_time)
@@ -592,6 +557,12 @@ class Experiment:
     model: ControlModel
     result: Result
     metrics: dict
+
+    def report(self, path, *, overwrite: bool = False):
+        """Write the run's interactive HTML report (:meth:`Result.report`, with the
+        metrics and the scenario)."""
+        return self.result.report(path, metrics=self.metrics, scenario=self.scenario.to_dict(),
+                                  overwrite=overwrite)
 
 
 #: the fewest kept samples within metrics.settling_time: the metrics find the static

@@ -208,6 +208,18 @@ class Result:
             return plot_experiment(self, **kwargs)
         return plot_result(self, **kwargs)
 
+    def report(self, path: str | Path, *, metrics: dict | None = None,
+               scenario: dict | None = None, title: str | None = None,
+               overwrite: bool = False) -> Path:
+        """Write the run's interactive HTML report to ``path`` (the ``report`` extra:
+        plotly; :mod:`pneumadrive.results.interactive`); ``metrics`` and ``scenario``
+        (``Experiment.metrics``, ``Scenario.to_dict()``) add the events, tables and
+        stiction band they hold."""
+        from pneumadrive.results.interactive import write_report
+
+        return write_report(self, path, metrics=metrics, scenario=scenario, title=title,
+                            overwrite=overwrite)
+
     @property
     def names(self) -> list[str]:
         return list(self.signals)

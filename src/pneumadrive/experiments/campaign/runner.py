@@ -98,7 +98,10 @@ def _run(scn, series: Path | None = None):
 
         def save(path: Path) -> None:
             with path.open("wb") as handle:  # a handle: numpy would add .npz to the name
-                np.savez_compressed(handle, t=result.t, **result.signals)
+                np.savez_compressed(
+                    handle, t=result.t, **result.signals,
+                    events_t=np.array([e.t for e in result.events], dtype=float),
+                    events_kind=np.array([e.kind for e in result.events], dtype=str))
 
         write_atomic(series, save)
     return compute_metrics(result, scn.metrics)
@@ -505,7 +508,7 @@ def sweep(scenario, params: dict | None = None, *, seeds: int | Iterable[int] | 
 
 #: what a campaign's folder holds (anything else is someone else's)
 CAMPAIGN_FILES = {"campaign.json", "runs.jsonl", "runs.csv", "runs.parquet", "summary.csv",
-                  "figures", "series"}
+                  "figures", "series", "report.html", "reports"}
 
 
 def check_folder(folder: Path, resume: bool) -> None:
