@@ -14,10 +14,10 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "docs"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "docs" / "studies"))
 
 import pneumadrive as pn  # noqa: E402
-from calibration_study import drives, recording  # noqa: E402
+from plot_08_calibration import drives, recording  # noqa: E402
 
 
 def main(argv=None) -> int:
