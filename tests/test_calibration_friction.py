@@ -224,7 +224,7 @@ def test_the_o_ring_at_each_pressure_is_predicted_from_the_other_three(oring, ri
 
 
 @pytest.mark.slow
-def test_the_stick_and_seal_models_are_compared_and_the_held_out_pressure_decides(
+def test_the_stick_seal_and_lugre_models_are_compared_and_the_held_out_pressure_decides(
         oring, rig, tmp_path):
     """Both fitted the same way; the stick model, refitted with its own constant forces
     (not the seal fit with its gains zeroed), predicts a held-out pressure three times
@@ -239,5 +239,60 @@ def test_the_stick_and_seal_models_are_compared_and_the_held_out_pressure_decide
     assert seal["held_out_worst_error"] < 0.2 < 2 * seal["held_out_worst_error"] < \
         stick["held_out_worst_error"]
     assert models["preferred"] == "seal" and models["preferred_by"] == "the held-out pressures"
+    # LuGre (a bristle, constant forces): it slides closer than the stick model (measured
+    # 1.09 against 1.55 N RMS) but, as pressure-blind, predicts a held-out pressure no
+    # better (42 % against 47 %; seal friction 15 %)
+    lugre = models["lugre"]
+    assert lugre["parameters"] == stick["parameters"] + 2
+    assert lugre["rms_sliding_n"] < stick["rms_sliding_n"]
+    assert lugre["held_out_worst_error"] > 2 * seal["held_out_worst_error"]
     cal = pn.calibrate(oring, bench=rig, progress=False, figures=False)
     assert cal.to_json()["friction_models"]["preferred"] == "seal"
+
+
+@pytest.mark.slow
+def test_lugre_is_recovered_from_a_friction_test_it_made(rig):
+    """A friction test made by LuGre (its bristle equation integrated by scipy's LSODA
+    to 1e-10, a sine of 10 mm at 0.25 Hz, both chambers vented), fitted from the stick
+    model's fit: the forces within 3 %, the Stribeck constant within 15 %, the bristle's
+    stiffness within 10 %. Its damping sigma1 is pinned only within a factor of three
+    (measured 148 for 300 N s/m: the velocity is estimated from the position, which
+    blurs the reversals where sigma1 acts), and sigma2 trades with F_c and c at these
+    speeds: neither is asserted closer."""
+    from scipy.integrate import solve_ivp
+
+    from pneumadrive.calibration.friction_tests import fit_lugre_tests
+    from pneumadrive.calibration.recording import Recording
+
+    true = {"static_force_pos": 40.0, "static_force_neg": 35.0, "coulomb_force_pos": 25.0,
+            "coulomb_force_neg": 22.0, "stribeck_constant": 80.0, "s2": 5.0,
+            "bristle_stiffness": 2e5, "bristle_damping": 300.0}
+
+    def level(v):
+        side = "pos" if v >= 0 else "neg"
+        fc, fs = true[f"coulomb_force_{side}"], true[f"static_force_{side}"]
+        return fc + (fs - fc) * np.exp(-true["stribeck_constant"] * abs(v))
+
+    amplitude, w = 0.01, 2 * np.pi * 0.25
+
+    def rate(t, z):
+        v = amplitude * w * np.cos(w * t)
+        return [v - true["bristle_stiffness"] * abs(v) * z[0] / level(v)]
+
+    t = np.arange(16001) * 1e-3
+    z = solve_ivp(rate, (0, 16), [0.0], t_eval=t, rtol=1e-10, atol=1e-14, method="LSODA").y[0]
+    v = amplitude * w * np.cos(w * t)
+    dz = np.array([rate(a, [b])[0] for a, b in zip(t, z)])
+    force = true["bristle_stiffness"] * z + true["bristle_damping"] * dz + true["s2"] * v
+    accel = -amplitude * w * w * np.sin(w * t)
+    f_ext = -force - rig.load.mass * accel - rig.load.viscous_friction * v
+    rec = Recording(path=Path("lugre.csv"), kind="friction", t=t,
+                    signals={"y_meas": amplitude * np.sin(w * t), "F_ext_meas": f_ext})
+    fit = fit_lugre_tests([rec], rig)
+    for name in ("static_force_pos", "static_force_neg", "coulomb_force_pos",
+                 "coulomb_force_neg"):
+        assert fit.values[name] == pytest.approx(true[name], rel=0.03), name
+    assert fit.values["stribeck_constant"] == pytest.approx(80.0, rel=0.15)
+    assert fit.values["bristle_stiffness"] == pytest.approx(2e5, rel=0.10)
+    assert 100.0 < fit.values["bristle_damping"] < 900.0
+    assert fit.rms < 0.01 * 40.0

@@ -49,7 +49,7 @@ class Calibration:
     recordings: dict              # name -> {"role": fitted|validated, signal: {rms, largest}}
     predictions: dict = field(repr=False)   # validated name -> (t, {signal: array})
     figures: list = field(default_factory=list, repr=False)
-    #: friction tests: the stick and seal models compared (compare_friction_models)
+    #: friction tests: the stick, seal and LuGre models compared (compare_friction_models)
     models: dict | None = None
     #: each recording against the model, for the interactive report (report=True)
     series: list | None = field(default=None, repr=False)

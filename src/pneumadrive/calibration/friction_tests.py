@@ -33,12 +33,14 @@ come from each stage's Jacobian, scaled by its residual variance.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from pneumadrive.calibration.recording import Recording
 from pneumadrive.errors import ParameterError
+from pneumadrive.jit.dispatcher import kernel
 
 #: half-width of the window the velocity and acceleration are fitted over [s]
 WINDOW = 0.03
@@ -93,9 +95,27 @@ class FrictionSamples:
         return float(np.median(self.gauge_p))
 
 
+#: friction_samples already computed: (id of the recording, bench) -> (the recording,
+#: its samples); the recording is held so that its id is not another's. The fits of a
+#: comparison (three models, each pressure left out) take the same tests many times.
+_SAMPLES: dict = {}
+
+
 def friction_samples(recording: Recording, bench) -> FrictionSamples:
     """The force balance of a friction test on ``bench`` (its areas, mass, viscous
     coefficient and atmospheric pressure)."""
+    key = (id(recording), bench)
+    hit = _SAMPLES.get(key)
+    if hit is not None and hit[0] is recording:
+        return hit[1]
+    samples = _friction_samples(recording, bench)
+    if len(_SAMPLES) >= 64:
+        _SAMPLES.clear()
+    _SAMPLES[key] = (recording, samples)
+    return samples
+
+
+def _friction_samples(recording: Recording, bench) -> FrictionSamples:
     if recording.kind != "friction":
         raise ParameterError(f"{recording.path}: a {recording.kind} recording, not a "
                              "friction test (t [s], y_meas [m], F_ext_meas [N], ...)")
@@ -422,9 +442,122 @@ def leave_one_pressure_out(recordings, bench, *, pressure_dependent: bool = True
     return rows
 
 
+# --- LuGre --------------------------------------------------------------------------------
+
+#: LuGre's parameters as fitted to friction tests, with units (the plug-in's names; its
+#: sigma2 is the fitted viscous term, the bench's b already taken out)
+LUGRE_PARAMETERS = {
+    "static_force_pos": "N", "static_force_neg": "N", "coulomb_force_pos": "N",
+    "coulomb_force_neg": "N", "stribeck_constant": "s/m", "viscous_friction": "N s/m",
+    "bristle_stiffness": "N/m", "bristle_damping": "N s/m",
+}
+
+
+@kernel
+def _lugre_forces(t, v, f_first, x, out):
+    """LuGre's friction force at each sample of a test under its measured velocity v
+    (held over each sample's step, where the bristle's equation is linear in z and
+    integrates exactly); the bristle starts where it carries the first sample's force.
+    x: F_s+, F_s-, F_c+, F_c-, c, sigma2, sigma0, sigma1."""
+    fs_p, fs_n, fc_p, fc_n, c, s2, s0, s1 = x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7]
+    g0 = fs_p if f_first >= 0.0 else fs_n
+    z = min(max(f_first, -g0), g0) / s0
+    n = t.size
+    for k in range(n):
+        vk = v[k]
+        if vk >= 0.0:
+            g = fc_p + (fs_p - fc_p) * np.exp(-c * vk)
+        else:
+            g = fc_n + (fs_n - fc_n) * np.exp(c * vk)
+        g = max(g, 1e-9)
+        a = s0 * abs(vk) / g
+        out[k] = s0 * z + s1 * (vk - a * z) + s2 * vk
+        if k + 1 < n:
+            h = t[k + 1] - t[k]
+            if a * h > 1e-12:
+                steady = vk / a
+                z = steady + (z - steady) * np.exp(-a * h)
+            else:
+                z = z + vk * h
+
+
+@dataclass(frozen=True)
+class LuGreFit:
+    """LuGre fitted to friction tests: its parameters (:data:`LUGRE_PARAMETERS`), their
+    estimates, the tests and the RMS residuals over every sample and over the sliding
+    ones."""
+
+    values: dict[str, float]
+    estimates: dict[str, Estimate]
+    rms: float
+    rms_sliding: float
+    tests: list = field(repr=False)
+
+    def predicted(self, samples: FrictionSamples) -> np.ndarray:
+        """LuGre's friction force [N] at each sample of a test."""
+        out = np.empty(samples.t.size)
+        x = np.array([self.values[k] for k in LUGRE_PARAMETERS])
+        _lugre_forces(np.ascontiguousarray(samples.t, dtype=float),
+                      np.ascontiguousarray(samples.v, dtype=float), float(samples.friction[0]),
+                      x, out)
+        return out
+
+
+def fit_lugre_tests(recordings, bench) -> LuGreFit:
+    """Fit LuGre (the plug-in's form: ``g(v) = F_c + (F_s - F_c) exp(-c |v|)`` by
+    direction, ``F = sigma0 z + sigma1 dz/dt + sigma2 v``) to friction tests on
+    ``bench``: every sample of every test, the bristle's equation integrated under the
+    measured velocity (:func:`_lugre_forces`), by nonlinear least squares from the stick
+    model's fit (its sliding curve is LuGre's at constant speed); sigma0 and sigma1 in
+    the logarithm. The forces do not depend on the pressures: LuGre has no pressure."""
+    from scipy.optimize import least_squares
+
+    stick = fit_friction_tests(recordings, bench, pressure_dependent=False)
+    tests = stick.tests
+    m = stick.model.as_dict()
+    names = list(LUGRE_PARAMETERS)
+    start = np.array([m["static_force_pos"], m["static_force_neg"], m["coulomb_force_pos"],
+                      m["coulomb_force_neg"], m["stribeck_constant"], m["viscous_friction"],
+                      math.log(1e5), math.log(100.0)])
+    start[:4] = np.maximum(start[:4], 1e-3)
+    data = [(np.ascontiguousarray(s.t, dtype=float), np.ascontiguousarray(s.v, dtype=float),
+             float(s.friction[0]), np.asarray(s.friction, dtype=float)) for s in tests]
+    buffers = [np.empty(d[0].size) for d in data]
+
+    def physical(p):
+        return np.concatenate([p[:6], np.exp(p[6:])])
+
+    def residual(p):
+        x = physical(p)
+        parts = []
+        for (t, v, f0, f), out in zip(data, buffers):
+            _lugre_forces(t, v, f0, x, out)
+            parts.append(out - f)
+        return np.concatenate(parts)
+
+    lower = np.array([1e-3, 1e-3, 1e-3, 1e-3, 0.0, 0.0, math.log(10.0), math.log(1e-3)])
+    upper = np.array([np.inf, np.inf, np.inf, np.inf, 1e4, np.inf, math.log(1e10),
+                      math.log(1e7)])
+    fit = least_squares(residual, np.clip(start, lower + 1e-9, upper - 1e-9),
+                        bounds=(lower, upper), x_scale="jac")
+    x = physical(fit.x)
+    dof = max(fit.fun.size - len(names), 1)
+    cov = np.linalg.pinv(fit.jac.T @ fit.jac) * float(fit.fun @ fit.fun) / dof
+    sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    estimates = {}
+    for i, name in enumerate(names):
+        se = float(sd[i] * x[i]) if i >= 6 else float(sd[i])  # d(exp p) = exp(p) dp
+        estimates[name] = Estimate(float(x[i]), LUGRE_PARAMETERS[name], se)
+    sliding = np.concatenate([np.abs(d[1]) > SLIDING for d in data])
+    return LuGreFit(values=dict(zip(names, map(float, x))), estimates=estimates,
+                    rms=float(np.sqrt(np.mean(fit.fun ** 2))),
+                    rms_sliding=float(np.sqrt(np.mean(fit.fun[sliding] ** 2))), tests=tests)
+
+
 def compare_friction_models(recordings, bench) -> dict:
-    """The stick model (constant static and Coulomb forces) against seal friction (the
-    same, growing with the pressures) on the same friction tests.
+    """The stick model (constant static and Coulomb forces), seal friction (the same,
+    growing with the pressures) and LuGre (:func:`fit_lugre_tests`: a bristle, constant
+    forces) on the same friction tests.
 
     For each: its fitted parameters' count, the RMS of the sliding residuals, Akaike's
     and Schwarz's criteria of the sliding fit (Gaussian residuals: ``n ln(RSS / n) + 2 k``
@@ -448,9 +581,34 @@ def compare_friction_models(recordings, bench) -> dict:
             row["held_out_worst_error"] = float(np.max(np.abs(errors)))
             row["held_out_median_error"] = float(np.median(np.abs(errors)))
         out[name] = row
-    best_ic = min(("stick", "seal"), key=lambda m: out[m]["aic"])
+    # LuGre, fitted over every sample (its bristle is the presliding); compared on the
+    # same sliding samples
+    lugre = fit_lugre_tests(recordings, bench)
+    n = int(sum(np.count_nonzero(np.abs(t.v) > SLIDING) for t in lugre.tests))
+    k = len(LUGRE_PARAMETERS)
+    rss = max(n * lugre.rms_sliding ** 2, 1e-300)
+    row = {"parameters": k, "sliding_samples": n, "rms_sliding_n": lugre.rms_sliding,
+           "rms_all_n": lugre.rms, "aic": float(n * np.log(rss / n) + 2 * k),
+           "bic": float(n * np.log(rss / n) + k * np.log(n)),
+           "bristle_stiffness_n_per_m": lugre.values["bristle_stiffness"],
+           "bristle_damping_n_s_per_m": lugre.values["bristle_damping"]}
+    if len(recordings) >= 3:
+        errors = []
+        for i, held in enumerate(recordings):
+            fit = fit_lugre_tests(recordings[:i] + recordings[i + 1:], bench)
+            samples = friction_samples(held, bench)
+            force = fit.predicted(samples)
+            for direction in (1, -1):
+                pick = direction * samples.v > SLIDING
+                predicted = float(np.median(direction * force[pick]))
+                errors.append(predicted / median_sliding(samples, direction) - 1.0)
+        row["held_out_worst_error"] = float(np.max(np.abs(errors)))
+        row["held_out_median_error"] = float(np.median(np.abs(errors)))
+    out["lugre"] = row
+    models = ("stick", "seal", "lugre")
+    best_ic = min(models, key=lambda m: out[m]["aic"])
     decided = ("held_out_worst_error" in out["seal"])
-    preferred = (min(("stick", "seal"), key=lambda m: out[m]["held_out_worst_error"])
+    preferred = (min(models, key=lambda m: out[m]["held_out_worst_error"])
                  if decided else best_ic)
     out["preferred"] = preferred
     out["preferred_by"] = "the held-out pressures" if decided else "AIC (fewer than 3 tests)"
