@@ -97,7 +97,6 @@ def test_a_report_replaces_only_its_own_file_and_only_when_told(fig10_run, tmp_p
         res.report(tmp_path / "r.png")
 
 
-@pytest.mark.subprocess
 def test_bad_folders_and_files_are_one_line_errors(fig10_run, tmp_path, capsys):
     def refused(folder, match):
         assert main(["report", str(folder)]) == 2
@@ -242,7 +241,6 @@ def test_a_long_runs_report_is_exact_around_its_events(fig10_run, browser, tmp_p
 
 
 @pytest.mark.slow
-@pytest.mark.subprocess
 def test_run_writes_its_report_beside_its_outputs(tmp_path, browser):
     """`run --report` (paper-fig9, ideal sensors) writes report.html with the run's files;
     its metrics table and scenario listing are there."""
