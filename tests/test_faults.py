@@ -73,11 +73,19 @@ def test_the_noise_fault_is_standard_normal_and_depends_only_on_seed_and_sample(
 # --- the plant: closed forms ------------------------------------------------------------
 
 def short(scn: Scenario, **changes) -> Scenario:
-    """The scenario's first two moves only, to t = 16 s (a fault at 13 s hits the second
-    move), with the dotted changes."""
+    """The scenario to t = 16 s: at most its first two moves, and its waves, that end by
+    then (a fault at 13 s hits paper-fig10's second move), with the dotted changes."""
+    from pneumadrive.units import parse_quantity
+
+    def ends(item) -> float:
+        return (parse_quantity("start", item["start"], "s")
+                + parse_quantity("duration", item["duration"], "s"))
+
     data = scn.replace(**changes).to_dict()
-    data["trajectory"]["moves"] = data["trajectory"]["moves"][:2]
-    data["trajectory"]["end"] = "16 s"
+    traj = data["trajectory"]
+    traj["moves"] = [m for m in traj["moves"] if ends(m) <= 16.0][:2]
+    traj["waves"] = [w for w in traj.get("waves", []) if ends(w) <= 16.0]
+    traj["end"] = "16 s"
     return Scenario.from_dict(data)
 
 
