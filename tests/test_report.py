@@ -70,13 +70,13 @@ def test_a_long_run_embeds_its_envelope_and_every_sample_near_each_event(monkeyp
     res = _result(n=n, y=y)
     series = interactive._series(res)
     events = [{"t": 7.0, "kind": "slip", "text": "", "span": 0.05}]
-    keep, whole = interactive._kept(res.t, series, events)
+    keep, whole, _ = interactive._kept(res.t, series, events)
     assert not whole and keep.size < n
     near = np.flatnonzero(np.abs(res.t - 7.0) <= interactive.WINDOW - 1e-9)
     assert np.isin(near, keep).all()
     for _, _, values, _ in series:  # the envelope: each trace's extremes are kept
         assert values.argmax() in keep and values.argmin() in keep
-    keep, whole = interactive._kept(res.t[:4000], [(0, "y", y[:4000], None)], events)
+    keep, whole, _ = interactive._kept(res.t[:4000], [(0, "y", y[:4000], None)], events)
     assert whole and keep.size == 4000
 
 

@@ -179,23 +179,13 @@ def calibrate(recordings, *, bench=None, free=None, sensors="bench", validate=()
             raise ParameterError("--free: a friction test fits the seal model's parameters "
                                  "(its static and Coulomb forces, their pressure gains, the "
                                  "Stribeck constant and a viscous term); nothing to choose")
-        cal = _calibrate_friction(fitted_recs, held_out, bench, figures)
-        if report:
-            from pneumadrive.calibration import friction_tests as _friction
-            from pneumadrive.calibration.report import friction_series
-
-            cal.series = friction_series(_friction.fit_friction_tests(fitted_recs, bench),
-                                         held_out, bench)
-        return cal
-    cal = _calibrate_drive(fitted_recs, held_out, bench, free, chain, progress, figures)
-    if report:
-        from pneumadrive.calibration.report import drive_series
-
-        cal.series = drive_series(fitted_recs, held_out, cal.bench, chain)
-    return cal
+        return _calibrate_friction(fitted_recs, held_out, bench, figures, report)
+    return _calibrate_drive(fitted_recs, held_out, bench, free, chain, progress, figures,
+                            report)
 
 
-def _calibrate_drive(recs, held_out, bench, free, chain, progress, figures) -> Calibration:
+def _calibrate_drive(recs, held_out, bench, free, chain, progress, figures,
+                     report=False) -> Calibration:
     specs = list(_drive.DEFAULT_FREE if free is None else free)
     params = [s if isinstance(s, _drive.Free) else _drive.free_parameter(bench, s)
               for s in specs]
@@ -266,8 +256,14 @@ def _calibrate_drive(recs, held_out, bench, free, chain, progress, figures) -> C
                                            "shooting); 0 between the stages"},
                       cost=cost, converged=converged, message="; ".join(messages),
                       recordings=records, predictions=predictions)
-    if figures:
-        cal.figures = _drive_figures(recs + held_out, current, chain)
+    if figures or report:  # each recording's prediction, made once for both
+        from pneumadrive.calibration.report import drive_series
+
+        series = drive_series(recs, held_out, current, chain)
+        if figures:
+            cal.figures = _drive_figures(series)
+        if report:
+            cal.series = series
     return cal
 
 
@@ -277,7 +273,7 @@ def _stats(stats: dict) -> dict:
             for name, (rms, big) in stats.items()}
 
 
-def _calibrate_friction(recs, held_out, bench, figures) -> Calibration:
+def _calibrate_friction(recs, held_out, bench, figures, report=False) -> Calibration:
     fit = _friction.fit_friction_tests(recs, bench)
     estimates = {}
     for name, e in fit.estimates.items():
@@ -306,6 +302,10 @@ def _calibrate_friction(recs, held_out, bench, figures) -> Calibration:
     cal.models = _friction.compare_friction_models(recs, bench)
     if figures:
         cal.figures = [("friction-curve.png", _friction_figure(fit, held_out, bench))]
+    if report:
+        from pneumadrive.calibration.report import friction_series
+
+        cal.series = friction_series(fit, held_out, bench)
     return cal
 
 
@@ -318,33 +318,34 @@ def _friction_stats(samples, model) -> dict:
 
 # --- figures ---------------------------------------------------------------------------------
 
-def _drive_figures(recs, bench, chain):
+def _drive_figures(series):
+    """A figure a recording of ``series`` (:func:`pneumadrive.calibration.report.
+    drive_series`: recorded and model readings, scaled): the position and both
+    pressures, with their residuals."""
     from matplotlib.figure import Figure
 
     out = []
-    quiet = _drive._quiet(chain)
-    for rec in recs:
-        rp = _drive.prepare(rec, bench, quiet, window=_drive.WINDOW)
-        pred = _drive.predict(rp, bench, quiet)
+    for entry in series:
+        t = entry["t"]
+        shown = {name: (unit, rec, model) for name, unit, rec, model in entry["signals"]}
         fig = Figure(figsize=(11, 7.5))
         axes = fig.subplots(3, 2, sharex=True)
-        for row, (name, scale, unit) in enumerate((("y_meas", 1e3, "mm"),
-                                                   ("p_P_meas", 1e-5, "bar"),
-                                                   ("p_N_meas", 1e-5, "bar"))):
+        for row, name in enumerate(("y_meas", "p_P_meas", "p_N_meas")):
+            unit, rec, model = shown[name]
             ax, res = axes[row]
-            ax.plot(rec.t, rec[name] * scale, lw=0.8, label="recorded")
-            ax.plot(rec.t, pred[name] * scale, lw=0.8, ls="--", label="model")
+            ax.plot(t, rec, lw=0.8, label="recorded")
+            ax.plot(t, model, lw=0.8, ls="--", label="model")
             ax.set_ylabel(f"{name} [{unit}]")
-            res.plot(rec.t, (pred[name] - rec[name]) * scale, lw=0.6, color="C3")
+            res.plot(t, model - rec, lw=0.6, color="C3")
             res.set_ylabel(f"residual [{unit}]")
         axes[0, 0].legend(loc="best", fontsize=8)
         axes[-1, 0].set_xlabel("t [s]")
         axes[-1, 1].set_xlabel("t [s]")
-        fig.suptitle(f"{rec.name}: recorded and simulated readings (windows of "
+        fig.suptitle(f"{entry['name']}: recorded and simulated readings (windows of "
                      f"{_drive.WINDOW:g} s from the measured state)")
         fig.subplots_adjust(left=0.08, right=0.98, top=0.93, bottom=0.07, hspace=0.15,
                             wspace=0.25)
-        out.append((f"fit-{rec.name}.png", fig))
+        out.append((f"fit-{entry['name']}.png", fig))
     return out
 
 

@@ -12,6 +12,8 @@ import json
 
 import numpy as np
 
+from pneumadrive.results.interactive import PAGE_HEAD
+
 #: (signal, scale, unit shown) of a drive recording's panels
 DRIVE_SIGNALS = (("y_meas", 1e3, "mm"), ("v_meas", 1.0, "m/s"), ("p_P_meas", 1e-5, "bar"),
                  ("p_N_meas", 1e-5, "bar"))
@@ -127,16 +129,7 @@ def _interval(pair) -> str:
     return "" if not pair else f"[{pair[0]:.4g}, {pair[1]:.4g}]"
 
 
-_PAGE = """<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8">
-<meta name="generator" content="{generator}">
-<title>{title}</title>
-<style>
-body {{ font-family: system-ui, sans-serif; margin: 0; color: #222; }}
-header {{ padding: 8px 16px; background: #f4f4f6; border-bottom: 1px solid #ddd; }}
-h1 {{ font-size: 18px; margin: 0 0 4px 0; }} h2 {{ font-size: 16px; }}
-section {{ padding: 4px 16px; }}
-.row {{ display: flex; gap: 16px; }} .row > div {{ flex: 1; min-width: 0; }}
+_PAGE = PAGE_HEAD + """.row {{ display: flex; gap: 16px; }} .row > div {{ flex: 1; min-width: 0; }}
 table td, table th {{ padding: 2px 8px; border-bottom: 1px solid #eee; font-size: 13px; }}
 td.num {{ text-align: right; font-variant-numeric: tabular-nums; }}
 tr.loose td {{ color: #a40; }}

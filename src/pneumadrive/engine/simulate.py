@@ -34,7 +34,7 @@ from pneumadrive.plant.state import (DISCRETE, EVENT_BUFFER_FULL, EVENT_NAMES,
                                      TOO_MANY_EVENTS, XN, XN1, XN2, XP, XP1, XP2, V, Y)
 from pneumadrive.spare import Spare
 from pneumadrive.results.result import Event, Result
-from pneumadrive.faults import (NO_FAULTS, SENSOR_UNIT, Fault, Guard, check_faults, pack_faults,
+from pneumadrive.faults import (NO_FAULTS, SENSOR_UNIT, Guard, check_faults, pack_faults,
                                 pack_guard)
 from pneumadrive.faults.guard import GUARD_MODE, trip_report
 from pneumadrive.sensing.sensors import SENSOR_MEMORY, SensorChain, noise_table, pack_sensors
@@ -338,10 +338,6 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
         raise ParameterError("record_every: only in closed loop (an open-loop run records "
                              "every sample)")
     faults = tuple(faults or ())
-    for i, f in enumerate(faults):
-        if not isinstance(f, Fault):
-            raise ParameterError(f"faults[{i}]: expected a Fault (pneumadrive.Fault, "
-                                 f"pneumadrive.fault_case), got {type(f).__name__}")
     if guard is not None and not isinstance(guard, Guard):
         raise ParameterError(f"guard: expected a Guard, got {type(guard).__name__}")
     check_faults(faults, bench, flow.name)

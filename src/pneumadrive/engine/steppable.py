@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pneumadrive.control.base import Measurement
-from pneumadrive.faults import NO_FAULTS, Fault, check_faults, pack_faults
+from pneumadrive.faults import NO_FAULTS, check_faults, pack_faults
 from pneumadrive.errors import ParameterError, SimulationError
 from pneumadrive.layout import cell
 from pneumadrive.engine.loop.signals import SIGNALS
@@ -82,10 +82,6 @@ class Drive:
                  max_events: int = 100_000, faults=()):
         check_run(bench, sample_time, substeps)
         faults = tuple(faults or ())
-        for i, f in enumerate(faults):
-            if not isinstance(f, Fault):
-                raise ParameterError(f"faults[{i}]: expected a Fault (pneumadrive.Fault, "
-                                     f"pneumadrive.fault_case), got {type(f).__name__}")
         check_faults(faults, bench, plant_plugins(bench)[1].name)
         self.faults = faults
         sample_time, substeps = float(sample_time), int(substeps)

@@ -198,8 +198,12 @@ def parse_faults(value) -> tuple[Fault, ...]:
 
 
 def check_faults(faults, bench, flow_name: str) -> None:
-    """Refuse what the bench cannot carry: a supply fault on a measured flow map, a
-    supply level outside [P_E, P_S]."""
+    """Refuse what is not a Fault, and what the bench cannot carry: a supply fault on a
+    measured flow map, a supply level outside [P_E, P_S]."""
+    for i, f in enumerate(faults):
+        if not isinstance(f, Fault):
+            raise ParameterError(f"faults[{i}]: expected a Fault (pneumadrive.Fault, "
+                                 f"pneumadrive.fault_case), got {type(f).__name__}")
     su = bench.supply
     for i, f in enumerate(faults):
         if f.target != "supply":

@@ -166,11 +166,12 @@ def _series(result: Result) -> list[tuple[int, str, np.ndarray, str | None]]:
     return out
 
 
-def _kept(t: np.ndarray, series, events: list[dict]) -> tuple[np.ndarray, bool]:
-    """The sample indices the report embeds, and whether that is every sample."""
+def _kept(t: np.ndarray, series, events: list[dict]) -> tuple[np.ndarray, bool, float]:
+    """The sample indices the report embeds, whether that is every sample, and the
+    half-width [s] of the windows embedded whole around the events (long runs)."""
     n = t.size
     if n <= FULL_SAMPLES:
-        return np.arange(n), True
+        return np.arange(n), True, 0.0
     size = max(1, -(-n // ENVELOPE_BUCKETS))
     keep = [np.array([0, n - 1])]
     for _, _, values, _ in series:
@@ -182,7 +183,7 @@ def _kept(t: np.ndarray, series, events: list[dict]) -> tuple[np.ndarray, bool]:
     for e in listed:
         i0, i1 = np.searchsorted(t, [e["t"] - half, e["t"] + half])
         keep.append(np.arange(i0, i1))
-    return np.unique(np.concatenate(keep)), False
+    return np.unique(np.concatenate(keep)), False, half
 
 
 def _b64(array: np.ndarray, dtype) -> str:
@@ -272,7 +273,7 @@ def build_html(result: Result, *, metrics: dict | None = None, scenario: dict | 
         if name in result.signals and not np.all(np.isfinite(result[name])):
             raise ParameterError(f"report: the signal {name} holds a value that is not "
                                  "finite")
-    keep, whole = _kept(t, series, events)
+    keep, whole, half = _kept(t, series, events)
     band = None
     bench = (scenario or {}).get("bench")
     if isinstance(bench, dict):
@@ -309,8 +310,6 @@ def build_html(result: Result, *, metrics: dict | None = None, scenario: dict | 
         counts[e["kind"]] = counts.get(e["kind"], 0) + 1
     summary = ", ".join(f"{v} {k}{'es' if k.endswith('ch') and v != 1 else 's' if v != 1 else ''}"
                         for k, v in counts.items()) or "no events"
-    rate = (t.size - 1) / (t[-1] - t[0])
-    half = min(WINDOW, WINDOW_BUDGET / (2.0 * rate * max(1, min(len(events), MAX_EVENTS))))
     resolution = ("every sample embedded" if whole else
                   f"{keep.size:,} of {t.size:,} samples embedded: the extremes of "
                   f"{ENVELOPE_BUCKETS} buckets over the run and every sample within "
@@ -536,15 +535,21 @@ function pdView(t, y, t0, t1, points) {
 }
 """
 
-_PAGE = """<!DOCTYPE html>
+#: the start of every report's page (a run's, a campaign's, a calibration's): the mark
+#: write_report looks for, the title, the style they share; each page's own style follows
+PAGE_HEAD = """<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <meta name="generator" content="{generator}">
 <title>{title}</title>
 <style>
 body {{ font-family: system-ui, sans-serif; margin: 0; color: #222; }}
 header {{ padding: 8px 16px; background: #f4f4f6; border-bottom: 1px solid #ddd; }}
-h1 {{ font-size: 18px; margin: 0 0 4px 0; }}
-.main {{ display: flex; }}
+h1 {{ font-size: 18px; margin: 0 0 4px 0; }} h2 {{ font-size: 16px; }}
+section {{ padding: 4px 16px; }}
+.note {{ color: #555; font-size: 13px; }}
+"""
+
+_PAGE = PAGE_HEAD + """.main {{ display: flex; }}
 #plot {{ flex: 1; min-width: 0; height: 1150px; }}
 aside {{ width: 330px; border-left: 1px solid #ddd; padding: 8px; height: 1150px;
         overflow-y: auto; font-size: 13px; }}
@@ -554,11 +559,9 @@ aside ul {{ padding: 0; margin: 0; }}
 .time {{ font-variant-numeric: tabular-nums; color: #555; }}
 .slip {{ color: #b00; }} .runaway {{ color: #c50; }} .knock {{ color: #606; }}
 .switch {{ color: #046; }} .fault, .guard {{ color: #a00; font-weight: bold; }}
-section {{ padding: 8px 16px; }}
 table.metrics td, table.metrics th {{ padding: 2px 10px; border-bottom: 1px solid #eee; }}
 td.num {{ text-align: right; font-variant-numeric: tabular-nums; }}
 pre {{ background: #f8f8f8; padding: 8px; font-size: 12px; max-height: 400px; overflow: auto; }}
-.note {{ color: #555; font-size: 13px; }}
 </style>
 <script>{plotly}</script>
 </head><body>

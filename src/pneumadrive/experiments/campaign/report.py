@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from pneumadrive.errors import ParameterError
+from pneumadrive.results.interactive import PAGE_HEAD
 
 #: the columns of the runs table that are not metrics
 KEYS = ("run", "seed", "status")
@@ -226,16 +227,7 @@ def write_campaign_report(folder: str | Path, *, runs=(), out: str | Path | None
     return target
 
 
-_PAGE = """<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8">
-<meta name="generator" content="{generator}">
-<title>{title}</title>
-<style>
-body {{ font-family: system-ui, sans-serif; margin: 0; color: #222; }}
-header {{ padding: 8px 16px; background: #f4f4f6; border-bottom: 1px solid #ddd; }}
-h1 {{ font-size: 18px; margin: 0 0 4px 0; }} h2 {{ font-size: 16px; }}
-section {{ padding: 4px 16px; }}
-.row {{ display: flex; gap: 16px; }} .row > div {{ flex: 1; min-width: 0; }}
+_PAGE = PAGE_HEAD + """.row {{ display: flex; gap: 16px; }} .row > div {{ flex: 1; min-width: 0; }}
 .plot {{ height: 380px; }}
 table.runs {{ border-collapse: collapse; font-size: 12px; }}
 table.runs th {{ cursor: pointer; background: #eef; position: sticky; top: 0; }}
@@ -245,7 +237,6 @@ table.runs td.num {{ text-align: right; font-variant-numeric: tabular-nums; }}
 table.runs tr.picked {{ background: #ffeeb0; }}
 table.runs input {{ width: 70px; font-size: 11px; }}
 .scroll {{ max-height: 520px; overflow: auto; border: 1px solid #ddd; }}
-.note {{ color: #555; font-size: 13px; }}
 </style>
 <script>{plotly}</script>
 </head><body>
