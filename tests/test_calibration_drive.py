@@ -95,6 +95,49 @@ def test_a_window_restarted_from_the_true_state_replays_the_run(truth):
         assert np.mean(worst[name] < 1.0) >= 0.9, name
 
 
+def test_the_velocity_reading_is_the_chains_velocity_stage():
+    """The fit's model of v_meas (the potentiometer's slope times v, low-passed exactly
+    for an input linear between samples, then the A/D) against the chain itself, stepped
+    with one Runge-Kutta step a sample (where the chain advances its stage at the
+    samples too): equal to the bit."""
+    b = pn.default_bench()
+    chain = pn.SensorChain().with_changes(pressure_precision=0.0, position_precision=0.0,
+                                          velocity_noise=0.0)
+    d = pn.Drive(b, sensors=chain, substeps=1)
+    u = 3.0 * np.sin(2 * np.pi * 1.5 * np.arange(2000) * 1e-3)
+    readings, ys, vs = [d.measurement.v], [d.state["y"]], [d.state["v"]]
+    for c in u:
+        readings.append(d.step(c, -c).v)
+        ys.append(d.state["y"])
+        vs.append(d.state["v"])
+    model = D._Chain.of(D._quiet(chain), b.cylinder.stroke)
+    assert np.max(np.abs(readings)) > 0.3
+    np.testing.assert_array_equal(model.velocity(np.array(ys), np.array(vs), readings[0],
+                                                 1e-3), readings)
+
+
+def test_a_recorded_velocity_is_fitted_and_scored(truth):
+    """v_meas, where recorded, is one more fitted signal: replayed on the true bench it
+    follows the recording (the median within the channel's noise) and the residuals name
+    it."""
+    bench, _ = truth
+    scn = dataclasses.replace(pn.load_scenario("paper-fig9"), bench=bench)
+    r = pn.run_scenario(scn).result
+    rec = Recording(path=Path("with-v.csv"), kind="drive", t=np.asarray(r.t),
+                    signals={k: np.asarray(r[k]) for k in
+                             ("u_P", "u_N", "y_meas", "v_meas", "p_P_meas", "p_N_meas")})
+    chain = D._quiet(pn.SensorChain())
+    rp = D.prepare(rec, bench, chain)
+    assert rp.signals == ("y_meas", "p_P_meas", "p_N_meas", "v_meas")
+    out = D.predict(rp, bench, chain, substeps=scn.substeps)
+    miss = np.abs(out["v_meas"] - rec["v_meas"])
+    noise = pn.SensorChain().velocity_noise
+    assert np.median(miss) < 1.5 * noise and np.mean(miss < 5 * noise) > 0.95
+    _, raw = D._residuals([rp], bench, chain, scn.substeps)
+    assert set(D._summary([rp], raw)["with-v"]) == {"y_meas", "p_P_meas", "p_N_meas",
+                                                    "v_meas"}
+
+
 def test_the_force_balance_gives_the_mechanics_from_any_start(truth):
     """The momentum balance and the breakaways, from the built-in bench and from one
     far off: the same estimates (a least-squares problem without a replay), close to

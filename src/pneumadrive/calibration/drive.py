@@ -12,9 +12,12 @@ temperatures from their pressures). Inside a window the recorded commands are re
 simulated readings (through the bench's measurement chain without its noise, or ideal
 sensors) are compared with the recorded ones at the recorded instants.
 
-The residuals are weighted by each channel's noise (the chain's precision and A/D step)
-and fitted with a soft-L1 loss; the covariance is the cluster-robust sandwich over the
-windows. The parameters are fitted in the logarithm where they are positive (scale-free
+The velocity reading is compared too where the recording holds it (the chain's analogue
+velocity stage modelled from the reading at the window's start). The residuals are
+weighted by the position's and the pressures' A/D steps and by the velocity's noise (a
+window's misses are mostly model error, not noise: docs/MODEL.md section 12 says why and
+what weighting by the noise did) and fitted with a soft-L1 loss; the covariance is the
+cluster-robust sandwich over the windows. The parameters are fitted in the logarithm where they are positive (scale-free
 steps and intervals), linearly where they may be zero (docs/MODEL.md section 12).
 """
 
@@ -35,8 +38,10 @@ from pneumadrive.jit.dispatcher import kernel
 WINDOW = 0.1
 #: a velocity estimate below this [m/s] starts a window at rest
 REST = 5e-4
-#: the signals of a drive recording that are fitted
+#: the signals of a drive recording that are fitted (each window starts from them)
 FITTED = ("y_meas", "p_P_meas", "p_N_meas")
+#: fitted too where the recording holds it
+OPTIONAL = ("v_meas",)
 #: the parameters fitted by default to drive recordings (what they pin: docs/MODEL.md 12)
 DEFAULT_FREE = ("load.mass", "load.viscous_friction",
                 "friction.static_force_pos", "friction.static_force_neg",
@@ -52,6 +57,17 @@ def _play(analogue, held, half, out):
     for k in range(analogue.size):
         held = min(max(held, analogue[k] - half), analogue[k] + half)
         out[k] = held
+
+
+@kernel
+def _velocity_stage(u, held, decay, ramp, out):
+    """The chain's analogue velocity stage (a first-order low-pass, exact for an input
+    linear between samples), from its output ``held`` at the first sample."""
+    x = held
+    out[0] = x
+    for k in range(1, u.size):
+        x = decay * x + (1.0 - decay) * u[k - 1] + (u[k] - u[k - 1]) * ramp
+        out[k] = x
 
 
 @kernel
@@ -105,15 +121,17 @@ def spools_at(bench, commands: np.ndarray, starts: np.ndarray, sample_time: floa
 
 
 def _quiet(chain):
-    """The chain without its noise: bows, hysteresis widths, A/D kept."""
-    return chain.with_changes(pressure_precision=0.0, position_precision=0.0, velocity_noise=0.0)
+    """The chain as the fit models it: bows, hysteresis widths and A/D kept, the position's
+    and the pressures' noise out (their residuals are weighted by the A/D step alone),
+    the velocity's noise kept (its weight; see the module's docstring)."""
+    return chain.with_changes(pressure_precision=0.0, position_precision=0.0)
 
 
 @dataclass(frozen=True)
 class _Chain:
     """The measurement chain's deterministic part: the potentiometer's bow, the pressure
-    sensors' bow and hysteresis play, the A/D steps, and each channel's noise (for the
-    weights)."""
+    sensors' bow and hysteresis play, the analogue velocity stage, the A/D steps, and
+    each channel's noise and A/D step (the residuals' weights)."""
 
     ideal: bool
     y_low: float
@@ -126,6 +144,10 @@ class _Chain:
     sigma_y: float
     sigma_p: float
     half_h: float = 0.0
+    w_v: float = 0.0          # the velocity stage's cut-off [rad/s]
+    v_range: float = math.inf
+    step_v: float = 0.0
+    sigma_v: float = 1e-6
 
     @classmethod
     def of(cls, chain, stroke: float) -> "_Chain":
@@ -134,12 +156,15 @@ class _Chain:
         if chain.ideal:
             return cls(True, -stroke / 2, stroke, 0.0, 0.0, chain.pressure_full_scale, 0.0, 0.0,
                        1e-6, 100.0)
+        step_v = 2.0 * chain.velocity_range / levels
         return cls(False, -stroke / 2, stroke, chain.position_linearity, step_y,
                    chain.pressure_full_scale, chain.pressure_nonlinearity * chain.pressure_full_scale,
                    step_p,
                    math.hypot(chain.position_precision / 3.0, step_y / math.sqrt(12.0)),
                    math.hypot(chain.pressure_precision / 3.0, step_p / math.sqrt(12.0)),
-                   0.5 * chain.pressure_hysteresis * chain.pressure_full_scale)
+                   0.5 * chain.pressure_hysteresis * chain.pressure_full_scale,
+                   2.0 * math.pi * chain.velocity_cutoff, chain.velocity_range, step_v,
+                   math.hypot(chain.velocity_noise, step_v / math.sqrt(12.0)))
 
     def _adc(self, value, low, high, step):
         value = np.clip(value, low, high)
@@ -149,6 +174,23 @@ class _Chain:
         s = (y - self.y_low) / self.y_range
         bowed = y + self.lin_y * self.y_range * (8.0 * s * (1.0 - s) - 1.0)
         return self._adc(bowed, self.y_low, self.y_low + self.y_range, self.step_y)
+
+    def slope(self, y):
+        """d/dy of the potentiometer's output (the velocity stage differentiates it)."""
+        s = (y - self.y_low) / self.y_range
+        return 1.0 + 8.0 * self.lin_y * (1.0 - 2.0 * s)
+
+    def velocity(self, y, v, held: float, sample_time: float):
+        """The velocity readings of the motion (y, v) sampled every ``sample_time``, the
+        analogue stage starting at ``held``."""
+        if self.ideal:
+            return np.asarray(v, dtype=float)
+        u = np.ascontiguousarray(self.slope(np.asarray(y)) * np.asarray(v))
+        w_h = self.w_v * sample_time
+        decay = math.exp(-w_h)
+        out = np.empty_like(u)
+        _velocity_stage(u, float(held), decay, 1.0 - (1.0 - decay) / w_h, out)
+        return self._adc(out, -self.v_range, self.v_range, self.step_v)
 
     def pressure(self, p, held: float):
         """The readings of the pressures p, the play starting at ``held``."""
@@ -176,13 +218,14 @@ class _Chain:
         return p
 
     def sigma(self, name: str) -> float:
-        return self.sigma_y if name == "y_meas" else self.sigma_p
+        """The channel's noise with its A/D step [SI]: what a residual is weighted by."""
+        return {"y_meas": self.sigma_y, "v_meas": self.sigma_v}.get(name, self.sigma_p)
 
 
 class Restart(NamedTuple):
     """The state a window starts from, as measured: position [m], velocity [m/s],
-    pressures [Pa] (the sensors' bows out), the pressure sensors' play outputs [Pa] and
-    the chambers' temperatures [K]."""
+    pressures [Pa] (the sensors' bows out), the pressure sensors' play outputs [Pa], the
+    chambers' temperatures [K] and the analogue velocity stage's output [m/s]."""
 
     y: float
     v: float
@@ -192,6 +235,7 @@ class Restart(NamedTuple):
     held_n: float
     t_p: float
     t_n: float
+    v_f: float = 0.0
 
 
 @dataclass
@@ -206,9 +250,8 @@ class DriveReplay:
     lengths: np.ndarray             # their lengths [samples]
     window_of: np.ndarray = field(repr=False)   # the window of each recorded sample
     restart: list = field(repr=False)           # per window: its Restart
-
-    #: the readings compared
-    signals = FITTED
+    #: the readings compared: :data:`FITTED` and those of :data:`OPTIONAL` recorded
+    signals: tuple = FITTED
 
 
 def prepare(recording: Recording, bench, chain, *, window: float = WINDOW) -> DriveReplay:
@@ -282,9 +325,16 @@ def prepare(recording: Recording, bench, chain, *, window: float = WINDOW) -> Dr
                        float(np.clip(temperatures["P"][w], 100.0, 600.0)),
                        float(np.clip(temperatures["N"][w], 100.0, 600.0)))
                for w in range(starts.size)]
+    # the velocity stage's output at each start: the reading's local fit, where recorded
+    if "v_meas" in recording:
+        v_f = local_fit(t, recording["v_meas"], hw, first)[0]
+    else:
+        v_f = model.slope(y0) * v0
+    restart = [r._replace(v_f=float(v_f[w])) for w, r in enumerate(restart)]
     window_of = np.clip(np.searchsorted(grid[starts], t + 1e-9 * ts, side="right") - 1,
                         0, starts.size - 1)
-    return DriveReplay(recording, ts, commands, starts, lengths, window_of, restart)
+    signals = FITTED + tuple(n for n in OPTIONAL if n in recording)
+    return DriveReplay(recording, ts, commands, starts, lengths, window_of, restart, signals)
 
 
 def predict(replay: DriveReplay, bench, chain, *, substeps: int = 2) -> dict[str, np.ndarray]:
@@ -314,6 +364,9 @@ def predict(replay: DriveReplay, bench, chain, *, substeps: int = 2) -> dict[str
         out["y_meas"][pick] = model.position(y_sim)
         out["p_P_meas"][pick] = model.pressure(np.interp(local, grid, r["p_P"]), s.held_p)
         out["p_N_meas"][pick] = model.pressure(np.interp(local, grid, r["p_N"]), s.held_n)
+        if "v_meas" in out:
+            readings = model.velocity(r["y"], r["v"], s.v_f, ts)
+            out["v_meas"][pick] = np.interp(local, grid, readings)
     return out
 
 
