@@ -4,7 +4,8 @@ The public API, by step of an experiment:
 
 - parameters: :class:`Bench`, :func:`default_bench`, :class:`FlowMap`
 - plant alone: :func:`simulate` (open loop), :class:`InitialState`, :func:`friction_rig`,
-  :func:`rest_pressures`; the drive stepped from your own loop: :class:`Drive`
+  :func:`rest_pressures`; the drive stepped from your own loop: :class:`Drive`, and
+  linearised at an :class:`OperatingPoint` (``Drive.trim``, ``Drive.linearize``)
 - control model: :func:`identify`, :class:`ControlModel`, :class:`IdentificationError`
 - position laws, each with its gains: :class:`FeedbackLinearising` (Eq. 19, also named
   :class:`PositionTracking`) with :class:`LinearisingGains` (:class:`PositionGains`),
@@ -56,7 +57,7 @@ _LAZY = {
     "Move": "trajectory", "Trajectory": "trajectory", "Wave": "trajectory",
     "RecordedReference": "trajectory",
     "InitialState": "engine.simulate", "simulate": "engine.simulate",
-    "Drive": "engine.steppable",
+    "Drive": "engine.steppable", "OperatingPoint": "engine.linearize",
     "Event": "results.result", "Result": "results.result",
     "MetricOptions": "results.metrics", "compute_metrics": "results.metrics",
     "plot_drive": "results.plots", "plot_experiment": "results.plots",

@@ -327,6 +327,36 @@ class Drive:
         sys.x0 = x0
         return sys
 
+    # --- linearised, for linear design ---
+    def trim(self, *, velocity=0.0, position=0.0, pressure_p=None, pressure_n=None):
+        """An operating point of this drive's bench: sliding at ``velocity`` [m/s] (one
+        pressure given, the other balancing the friction) or stuck (velocity 0, at the
+        pressures given or the rest pressures), at ``position`` [m], with the commands
+        that hold both pressures still (:func:`pneumadrive.engine.linearize.trim`)."""
+        from pneumadrive.engine.linearize import trim
+
+        return trim(self.bench, velocity=velocity, position=position, pressure_p=pressure_p,
+                    pressure_n=pressure_n)
+
+    def linearize(self, point=None, *, name: str = "drive", **where):
+        """The plant linearised at ``point`` (an :class:`~pneumadrive.OperatingPoint`;
+        default :meth:`trim` of the keywords ``where``): a continuous-time python-control
+        ``StateSpace`` with named states (y, v, p_P, p_N, the spools' x, x', x''; the
+        chambers' theta where they have an energy balance), inputs u_P, u_N [V] and
+        outputs y, v, p_P, p_N (the true states), in deviations from the point
+        (:mod:`pneumadrive.engine.linearize`). Needs python-control."""
+        from pneumadrive.engine.linearize import OperatingPoint, linearize
+
+        if point is None:
+            point = self.trim(**where)
+        elif where:
+            raise ParameterError("linearize: give an operating point or the keywords of "
+                                 f"trim, not both ({', '.join(where)})")
+        elif not isinstance(point, OperatingPoint):
+            raise ParameterError("linearize: point must be an OperatingPoint (Drive.trim), "
+                                 f"got {type(point).__name__}")
+        return linearize(self.bench, point, name=name)
+
     def result(self) -> Result:
         """The Result of the samples so far (the true signals and the measured ones); the
         last sample records the last command applied (simulate's, the command computed
