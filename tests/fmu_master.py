@@ -4,6 +4,9 @@ their own, as they would in Simulink or OpenModelica).
 
     python fmu_master.py loop DRIVE.fmu CONTROLLER.fmu DURATION OUT.npz [--scenario-trajectory]
     python fmu_master.py openloop DRIVE.fmu DURATION OUT.npz [NAME=VALUE ...]
+    python fmu_master.py twice DRIVE.fmu CONTROLLER.fmu DURATION OUT.npy
+    python fmu_master.py missing FMU.fmu
+    python fmu_master.py zeros CONTROLLER.fmu
     python fmu_master.py badstep DRIVE.fmu
 
 FMI 2.0 or 3.0, as each FMU declares.
@@ -62,43 +65,80 @@ def _start(fmu, duration):
     fmu.enterInitializationMode()
 
 
-def loop(drive_path, ctrl_path, duration, out, own_trajectory):
-    import pneumadrive as pn
+class _Pair:
+    """A drive and a controller FMU instantiated and initialised, stepped sample by sample
+    (the controller on the drive's measurement and the reference, then the drive on its
+    commands), recording a row a sample."""
 
-    duration = float(duration)
-    n = int(round(duration / TS))
-    drive, dv = _load(drive_path, "drive")
-    ctrl, cv = _load(ctrl_path, "controller")
-    _start(drive, duration)
-    drive.exitInitializationMode()
-    _start(ctrl, duration)
-    ctrl.setBoolean([cv["use_scenario_trajectory"]], [own_trajectory])
-    ctrl.exitInitializationMode()
-    ref = pn.load_scenario("paper-fig10").trajectory.evaluate(np.arange(n + 1) * TS)
-    meas = [dv[k] for k in MEASURED]
-    true = [dv[k] for k in TRUE[:-1]]
-    c_in = [cv[k] for k in MEASURED + ("y_d", "v_d", "a_d", "j_d")]
-    c_out, d_in = [cv["u_P"], cv["u_N"]], [dv["u_P"], dv["u_N"]]
-    rows = np.empty((n + 1, len(TRUE) + len(MEASURED) + 3))
+    def __init__(self, drive_path, ctrl_path, duration, own_trajectory, name=""):
+        import pneumadrive as pn
 
-    def record(k, u):
-        rows[k, :6] = drive.getReal(true)
-        rows[k, 6] = drive.getInteger([dv["mode"]])[0]
-        rows[k, 7:12] = drive.getReal(meas)
-        rows[k, 12:14] = u
-        rows[k, 14] = ctrl.getInteger([cv["ctrl_mode"]])[0]
+        self.n = int(round(float(duration) / TS))
+        self.drive, self.dv = _load(drive_path, "drive" + name)
+        self.ctrl, self.cv = _load(ctrl_path, "controller" + name)
+        _start(self.drive, float(duration))
+        self.drive.exitInitializationMode()
+        _start(self.ctrl, float(duration))
+        self.ctrl.setBoolean([self.cv["use_scenario_trajectory"]], [own_trajectory])
+        self.ctrl.exitInitializationMode()
+        self.ref = pn.load_scenario("paper-fig10").trajectory.evaluate(
+            np.arange(self.n + 1) * TS)
+        self.rows = np.empty((self.n + 1, len(TRUE) + len(MEASURED) + 3))
+        self.u = [0.0, 0.0]
+        self.k = 0
 
-    u = [0.0, 0.0]
-    for k in range(n):
+    def record(self, k):
+        d, dv, c, cv = self.drive, self.dv, self.ctrl, self.cv
+        self.rows[k, :6] = d.getReal([dv[k_] for k_ in TRUE[:-1]])
+        self.rows[k, 6] = d.getInteger([dv["mode"]])[0]
+        self.rows[k, 7:12] = d.getReal([dv[k_] for k_ in MEASURED])
+        self.rows[k, 12:14] = self.u
+        self.rows[k, 14] = c.getInteger([cv["ctrl_mode"]])[0]
+
+    def step(self):
+        k, d, dv, c, cv = self.k, self.drive, self.dv, self.ctrl, self.cv
         t = k * TS
-        ctrl.setReal(c_in, drive.getReal(meas) + ref[:, k].tolist())
-        ctrl.doStep(t, TS)
-        u = ctrl.getReal(c_out)
-        record(k, u)
-        drive.setReal(d_in, u)
-        drive.doStep(t, TS)
-    record(n, u)
-    np.save(out, rows)
+        c.setReal([cv[k_] for k_ in MEASURED + ("y_d", "v_d", "a_d", "j_d")],
+                  d.getReal([dv[k_] for k_ in MEASURED]) + self.ref[:, k].tolist())
+        c.doStep(t, TS)
+        self.u = c.getReal([cv["u_P"], cv["u_N"]])
+        self.record(k)
+        d.setReal([dv["u_P"], dv["u_N"]], self.u)
+        d.doStep(t, TS)
+        self.k += 1
+        if self.k == self.n:
+            self.record(self.n)
+
+    def run(self):
+        while self.k < self.n:
+            self.step()
+        return self.rows
+
+    def free(self):
+        for fmu in (self.drive, self.ctrl):
+            fmu.terminate()
+            fmu.freeInstance()
+
+
+def loop(drive_path, ctrl_path, duration, out, own_trajectory):
+    np.save(out, _Pair(drive_path, ctrl_path, duration, own_trajectory).run())
+
+
+def twice(drive_path, ctrl_path, duration, out):
+    """The loop run, freed and run again in this process, then two pairs side by side
+    (stepped in turn): four runs, stacked."""
+    runs = []
+    for _ in range(2):
+        pair = _Pair(drive_path, ctrl_path, duration, False)
+        runs.append(pair.run())
+        pair.free()
+    a = _Pair(drive_path, ctrl_path, duration, False, "-a")
+    b = _Pair(drive_path, ctrl_path, duration, False, "-b")
+    while a.k < a.n:
+        a.step()
+        b.step()
+    runs += [a.rows, b.rows]
+    np.save(out, np.stack(runs))
 
 
 def openloop(drive_path, duration, out, *changes):
@@ -115,6 +155,33 @@ def openloop(drive_path, duration, out, *changes):
     res = simulate_fmu(drive_path, stop_time=duration, output_interval=TS, step_size=TS,
                        input=signal, start_values=start, output=["y", "p_P", "p_N"])
     np.save(out, np.column_stack([res["time"], res["y"], res["p_P"], res["p_N"]]))
+
+
+def missing(fmu_path):
+    """Instantiate the FMU in a Python that cannot import pneumadrive (debug logging off,
+    as fmpy's default)."""
+    sys.modules["pneumadrive"] = None      # what an interpreter without it raises on
+    fmu, _ = _load(fmu_path, "no-pneumadrive")
+    try:
+        fmu.instantiate()
+    except Exception as exc:
+        print(f"refused: {exc}")
+        return
+    print("accepted")
+
+
+def zeros(ctrl_path):
+    """Step the controller without passing it the drive's initial outputs (its inputs at
+    their start values, zero)."""
+    ctrl, _ = _load(ctrl_path, "controller")
+    _start(ctrl, 1.0)
+    ctrl.exitInitializationMode()
+    try:
+        ctrl.doStep(0.0, TS)
+    except Exception as exc:
+        print(f"refused: {exc}")
+        return
+    print("accepted")
 
 
 def badstep(drive_path):
@@ -134,6 +201,12 @@ if __name__ == "__main__":
     if cmd == "loop":
         own = "--scenario-trajectory" in rest
         loop(*[r for r in rest if not r.startswith("--")], own)
+    elif cmd == "twice":
+        twice(*rest)
+    elif cmd == "missing":
+        missing(*rest)
+    elif cmd == "zeros":
+        zeros(*rest)
     elif cmd == "openloop":
         openloop(*rest)
     else:

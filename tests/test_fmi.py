@@ -25,11 +25,11 @@ MASTER = Path(__file__).with_name("fmu_master.py")
 DURATION = 40.0
 
 
-def _master(*args, timeout=600):
+def _master(*args, timeout=600, stderr=False):
     done = subprocess.run([sys.executable, str(MASTER), *map(str, args)], capture_output=True,
                           text=True, timeout=timeout)
     assert done.returncode == 0, done.stderr[-3000:]
-    return done.stdout
+    return (done.stdout, done.stderr) if stderr else done.stdout
 
 
 def _warm():
@@ -125,6 +125,23 @@ def test_drive_and_controller_fmus_are_run_scenario(fmus, reference, tmp_path):
 
 
 @pytest.mark.subprocess
+def test_the_fmi2_fmus_instantiate_again_and_side_by_side(fmus, reference, tmp_path):
+    """In one process: the drive and controller FMUs run, freed and run again, then two
+    pairs side by side, stepped in turn: four runs equal to the bit, and to run_scenario
+    (pythonfmu 0.7 released the script module's namespace once per instantiation; the
+    second one failed: fmi/slaves.py, pin)."""
+    out = tmp_path / "twice.npy"
+    _master("twice", fmus[0], fmus[1], 2.0, out)
+    runs = np.load(out)
+    assert runs.shape[0] == 4
+    for other in runs[1:]:
+        np.testing.assert_array_equal(other, runs[0])
+    n = runs.shape[1]
+    assert np.max(np.abs(runs[0][:, 0] - reference["y"][:n])) <= 1e-12
+    assert np.ptp(runs[0][:, 0]) > 1e-3
+
+
+@pytest.mark.subprocess
 def test_the_controller_follows_its_own_trajectory(fmus, reference, tmp_path):
     out = tmp_path / "own.npy"
     _master("loop", fmus[0], fmus[1], 4.0, out, "--scenario-trajectory")
@@ -152,6 +169,30 @@ def test_the_drive_fmu_in_fmpys_own_master_is_simulate(fmus, tmp_path):
     assert np.max(np.abs(rows[:n, 1] - ref["y"][:n])) <= 1e-9
     assert np.max(np.abs(rows[:n, 2] - ref["p_P"][:n])) <= 1e-6
     assert np.ptp(ref["y"]) > 1e-3  # it moved
+
+
+@pytest.mark.subprocess
+@pytest.mark.parametrize("which", [0, 1])
+def test_a_host_without_pneumadrive_is_told_in_one_line(fmus, which):
+    """Instantiated where pneumadrive cannot be imported, debug logging off: the FMU is
+    refused, and one line on the host's stderr names the module, the version needed and
+    the install command (pythonfmu's logger passes nothing without debug logging)."""
+    out, err = _master("missing", fmus[which], stderr=True)
+    assert out.startswith("refused")
+    lines = [x for x in err.splitlines() if x.startswith("pneumadrive FMU:")]
+    assert len(lines) == 1, err
+    assert "cannot import pneumadrive.fmi.slaves" in lines[0]
+    assert f"pneumadrive {pn.__version__}" in lines[0] and "pip install" in lines[0]
+
+
+@pytest.mark.subprocess
+def test_a_controller_started_on_zeros_says_so(fmus):
+    """A master that never passed the drive's initial outputs: the controller's first
+    step fails, and says why (the zero pressures), on stderr and through the logger."""
+    out, err = _master("zeros", fmus[1], stderr=True)
+    assert out.startswith("refused")
+    assert "the first measurement is not a drive's: p_P_meas = 0 Pa" in err
+    assert "p_N_meas = 0 Pa" in err
 
 
 @pytest.mark.subprocess

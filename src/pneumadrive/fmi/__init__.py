@@ -28,6 +28,7 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
+from pneumadrive._version import __version__
 from pneumadrive.io.outfolder import write_atomic
 from pneumadrive.errors import ParameterError
 from pneumadrive.fmi.variables import Var, base_units, controller_variables, drive_variables
@@ -43,11 +44,30 @@ _LIBRARY = {"2.0": ("pythonfmu", "slaves"), "3.0": ("pythonfmu3", "slaves3")}
 def _script(kind: str, fmi: str) -> str:
     cls, base = _CLASS[kind]
     module = _LIBRARY[fmi][1]
+    if fmi == "2.0":
+        # pythonfmu 0.7's findClass runs this text in the module's namespace at every
+        # instantiation and then releases that namespace, a borrowed reference, once:
+        # the second instantiation found the namespace freed. pin() holds one reference
+        # each time the text runs (fmi/slaves.py)
+        return (f'"""The pneumadrive {kind} FMU: the class lives in the installed '
+                f'pneumadrive."""\n'
+                f"try:\n"
+                f"    from pneumadrive.fmi.{module} import {base}, pin\n"
+                f"except ImportError as exc:  # the host's Python lacks pneumadrive\n"
+                f"    import sys\n"
+                f"    _why = (f'pneumadrive FMU: the Python at {{sys.executable}} cannot import "
+                f"pneumadrive.fmi.{module} ({{exc}}); this FMU needs pneumadrive "
+                f"{__version__} with its fmi extra: pip install \"pneumadrive[fmi]=={__version__}\"')\n"
+                f"    sys.stderr.write(_why + '\\n')\n"
+                f"    raise ImportError(_why) from None\n\n"
+                f"pin(globals())\n\n\n"
+                f"class {cls}({base}):\n"
+                f"    pass\n")
     # pythonfmu3 finds the class by reading its source: Fmi3Slave must be named in it
-    extra = ("", "") if fmi == "2.0" else ("from pythonfmu3 import Fmi3Slave\n", ", Fmi3Slave")
     return (f'"""The pneumadrive {kind} FMU: the class lives in the installed pneumadrive."""\n'
-            f"{extra[0]}from pneumadrive.fmi.{module} import {base}\n\n\n"
-            f"class {cls}({base}{extra[1]}):\n"
+            f"from pythonfmu3 import Fmi3Slave\n"
+            f"from pneumadrive.fmi.{module} import {base}\n\n\n"
+            f"class {cls}({base}, Fmi3Slave):\n"
             f"    pass\n")
 
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import sys
 import tomllib
 from pathlib import Path
 
@@ -136,10 +137,20 @@ class Adapter:
             description=var.doc or None,
             getter=lambda name=name: values[name], setter=setter, **extra), nested=False)
 
+    def _say(self, message: str, status) -> None:
+        """Log through the FMI logger, and write the line to the host's stderr too:
+        pythonfmu's logger passes nothing, errors included, to the master unless it
+        turned debug logging on (pythonfmu's Logger.hpp), so a master that did not would
+        fail without a cause."""
+        self.log(message, status)
+        name = getattr(self, "instance_name", "") or self.core.kind
+        sys.stderr.write(f"pneumadrive FMU {name}: {message}\n")
+        sys.stderr.flush()
+
     def enter_initialization_mode(self):
         note = self.core.version_note()
         if note:
-            self.log(note, self.lib.STATUS.warning)
+            self._say(note, self.lib.STATUS.warning)
 
     def exit_initialization_mode(self):
         self.core.initialise()
@@ -148,7 +159,7 @@ class Adapter:
         try:
             self.core.advance(current_time, step_size)
         except (ParameterError, SimulationError) as exc:
-            self.log(f"{self.core.kind}: {exc}", self.lib.STATUS.error)
+            self._say(f"{self.core.kind}: {exc}", self.lib.STATUS.error)
             return False
         return True
 
@@ -233,6 +244,21 @@ class ControllerCore(Core):
         spare.reset(m0, r0)
         spare.step(0.0, m0, r0)
 
+    def _check_first(self, m) -> None:
+        """The measurement the controller starts from must be a drive's: a master that
+        never read the drive's initial outputs passes zeros, which the laws would take
+        as an empty cylinder."""
+        bench = self.scenario.bench
+        half = bench.cylinder.stroke / 2
+        bad = [f"{name} = {value:g} Pa (absolute pressures are > 0)"
+               for name, value in (("p_P_meas", m.p_P), ("p_N_meas", m.p_N)) if value <= 0.0]
+        if not -half * 1.01 <= m.y <= half * 1.01:
+            bad.append(f"y_meas = {m.y:g} m (the stroke is [{-half:g}, {half:g}] m)")
+        if bad:
+            raise ParameterError("the first measurement is not a drive's: " + "; ".join(bad)
+                                 + " (did the master pass the drive's initial outputs "
+                                 "before the first step?)")
+
     def advance(self, current_time, step_size):
         from pneumadrive.control.base import Measurement, Reference
 
@@ -254,6 +280,7 @@ class ControllerCore(Core):
         if not all(math.isfinite(x) for x in m + r):
             raise ParameterError(f"inputs at t = {current_time:.9g} s: not finite ({m}, {r})")
         if not self._started:
+            self._check_first(m)
             self.controller.reset(m, r)
             self._started = True
         u_p, u_n = self.controller.step(t, m, r)

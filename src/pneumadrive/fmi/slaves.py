@@ -25,6 +25,24 @@ FIXED, CONTINUOUS, DISCRETE = (Fmi2Variability.fixed, Fmi2Variability.continuous
                                Fmi2Variability.discrete)
 EXACT, STATUS = Fmi2Initial.exact, Fmi2Status
 
+#: the FMU scripts' namespaces, one reference each time a script's text runs (pin)
+_PINNED: list[dict] = []
+
+
+def pin(namespace: dict) -> None:
+    """Hold one more reference to an FMU script's module namespace.
+
+    pythonfmu 0.7's findClass (PySlaveInstance.cpp) runs the script's text in its
+    module's namespace at each instantiation, then calls Py_DECREF on that namespace,
+    which PyModule_GetDict lent it: one release too many per instantiation, and the
+    second instantiation in a process found the namespace freed ("module has no
+    attribute 'PneumadriveDrive'"). The script calls this each time its text runs, so
+    every such release is of a reference held here. With a pythonfmu that does not
+    release it, one reference an instantiation stays here: the namespace is the
+    module's, alive as long as the module anyway.
+    """
+    _PINNED.append(namespace)
+
 
 class _Slave(Adapter, Fmi2Slave):
     """A core behind pythonfmu's FMI 2.0 interface."""
