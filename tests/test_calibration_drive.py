@@ -138,6 +138,20 @@ def test_a_recorded_velocity_is_fitted_and_scored(truth):
                                                     "v_meas"}
 
 
+def test_an_estimate_stopped_at_its_bound_is_not_called_pinned(truth):
+    """Bounds that exclude the drive's value (dead volume P 1.15e-4 m^3, bounds up to
+    1.05e-4): the fit ends on the bound, and calibration.json says so by name."""
+    bench, (rec, _) = truth
+    short = Recording(path=Path("short.csv"), kind="drive", t=rec.t[:8000],
+                      signals={k: v[:8000] for k, v in rec.signals.items()})
+    cal = pn.calibrate([short], free=["cylinder.dead_volume_p=0.9e-4 m^3:1.05e-4 m^3"],
+                       progress=False, figures=False)
+    e = cal.estimates["cylinder.dead_volume_p"]
+    assert e["estimate"] == pytest.approx(1.05e-4, rel=1e-4)
+    assert not e["pinned"] and "stopped at its upper bound" in e["why_not_pinned"]
+    assert "cylinder.dead_volume_p" in cal.summary()
+
+
 def test_the_force_balance_gives_the_mechanics_from_any_start(truth):
     """The momentum balance and the breakaways, from the built-in bench and from one
     far off: the same estimates (a least-squares problem without a replay), close to

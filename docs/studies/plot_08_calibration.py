@@ -12,9 +12,12 @@ Two drives:
   chambers, 50 W/(m^2 K)), a valve hysteresis of 0.05 V and twice the leakage, calibrated
   with the polytropic, hysteresis-free model of the built-in bench.
 
-Run: python docs/studies/plot_08_calibration.py [--seeds 20]   (about two minutes here)
+Both are calibrated from the built-in bench on the recommended tests (paper-fig9,
+calibration-moves, calibration-chirp; y, v and both pressures through the bench chain).
 
-This page ran at the docs build's size (3 seeds); the full study is ``--seeds 20`` (``PNEUMADRIVE_DOCS_FULL=1``).
+Run: python docs/studies/plot_08_calibration.py [--seeds 100]   (about five minutes here)
+
+This page ran at the docs build's size (3 seeds); the full study is ``--seeds 100`` (``PNEUMADRIVE_DOCS_FULL=1``).
 """
 
 from __future__ import annotations
@@ -39,6 +42,7 @@ from pneumadrive.calibration.drive import DEFAULT_FREE, _value_and_unit
 from pneumadrive.calibration.recording import Recording
 
 SCENARIOS = ("paper-fig9", "paper-fig10", "no-stick-slip")
+RECORDINGS = ("paper-fig9", "calibration-moves", "calibration-chirp")
 METRICS = {"max dynamic error, measured [mm]": ("max_dynamic_error_measured_m", 1e3),
            "mean static error, measured [mm]": ("mean_static_error_measured_m", 1e3),
            "slips (static)": ("slip_events", None)}
@@ -67,7 +71,7 @@ def recording(scenario: str, bench) -> Recording:
     r = pn.run_scenario(scn).result
     return Recording(path=Path(f"{scenario}.csv"), kind="drive", t=np.asarray(r.t),
                      signals={k: np.asarray(r[k]) for k in
-                              ("u_P", "u_N", "y_meas", "p_P_meas", "p_N_meas")})
+                              ("u_P", "u_N", "y_meas", "v_meas", "p_P_meas", "p_N_meas")})
 
 
 def campaign(scenario: str, bench, seeds: int, first: int = 0) -> dict:
@@ -84,17 +88,19 @@ def campaign(scenario: str, bench, seeds: int, first: int = 0) -> dict:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--seeds", type=int, default=20 if FULL else 3)
+    ap.add_argument("--seeds", type=int, default=100 if FULL else 3)
     ap.add_argument("--json", help="write the figures to this file")
     args = ap.parse_args(argv)
     start = pn.default_bench()
     report = {}
     for label, true in drives().items():
         t0 = time.perf_counter()
-        recs = [recording("paper-fig9", true), recording("calibration-moves", true)]
+        # the recommended set of tests (docs/guide/calibration.md)
+        recs = [recording(s, true) for s in RECORDINGS]
         cal = pn.calibrate(recs, bench=start, progress=False, figures=False)
         seconds = time.perf_counter() - t0
         print(f"\n## {label}: calibrated in {seconds:.0f} s (recordings included)")
+        print(cal.summary())
         print("| parameter | true | fitted | error |\n|---|---|---|---|")
         for name in DEFAULT_FREE:
             want = _value_and_unit(true, name)[0]

@@ -205,10 +205,13 @@ def _calibrate_drive(recs, held_out, bench, free, chain, progress, figures,
         matrix[np.ix_(idx, idx)] = corr
         changes = {}
         for p in balance:
-            value, se, why = found[p.name]
-            value = min(max(value, p.low), p.high)
+            raw, se, why = found[p.name]
+            value = min(max(raw, p.low), p.high)
             lo, hi = value - 1.96 * se, value + 1.96 * se
             reasons = [why] if why else []
+            if value != raw:
+                reasons.append(f"the force balance gives {raw:.4g} {p.unit}, held at the "
+                               f"bound {value:.4g} {p.unit}")
             if not reasons and (lo <= p.low and hi >= p.high):
                 reasons.append(f"its 95 % interval [{lo:.4g}, {hi:.4g}] {p.unit} is wider "
                                f"than the bounds [{p.low:.4g}, {p.high:.4g}]")

@@ -560,6 +560,14 @@ def fit_drive(recordings, bench, *, free=None, sensors=None, window: float = WIN
         lo, hi = (v * math.exp(-1.96 * sd[i]), v * math.exp(1.96 * sd[i])) if f.log else \
             (v - 1.96 * se, v + 1.96 * se)
         why = []
+        # least_squares keeps strictly inside its bounds: "at" a bound is within 1e-4 of
+        # the span (in the fitted, logarithmic or linear, coordinate)
+        span = upper[i] - lower[i]
+        for side, bound, at in (("lower", f.low, lower[i]), ("upper", f.high, upper[i])):
+            if abs(fit.x[i] - at) <= 1e-4 * span:
+                why.append(f"it stopped at its {side} bound {bound:.4g} {f.unit}: the "
+                           "recordings push it further (physics the model lacks, or "
+                           "bounds too tight)")
         if blind[i]:
             why.append("the recordings' readings do not change with it")
         elif lo <= f.low and hi >= f.high:
