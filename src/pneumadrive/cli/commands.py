@@ -58,6 +58,8 @@ EXAMPLES = {
                "pneumadrive report out/fig10-seeds --run 17"],
     "export-fmu": ["pneumadrive export-fmu drive paper-fig10 --out drive.fmu",
                    "pneumadrive export-fmu controller paper-fig10 --fmi 3 --out controller.fmu"],
+    "export-c": ["pneumadrive export-c no-stick-slip --out c-controller",
+                 "pneumadrive export-c paper-fig10 --bench mydrive/bench.toml --out c-fig10"],
     "bench": ["pneumadrive bench > mybench.toml",
               "pneumadrive run paper-fig10 --bench mybench.toml --out out/mybench"],
     "scenarios": ["pneumadrive scenarios",
@@ -521,6 +523,18 @@ def _cmd_export_fmu(args) -> int:
     return 0
 
 
+def _cmd_export_c(args) -> int:
+    from pneumadrive.cexport import HEADER, SOURCE, export_c
+
+    scn = _with_sensors(_load(args.scenario, _settings(args.set), args.allow_poor_fit,
+                              args.bench),
+                        args.sensors)
+    path = export_c(scn, args.out, overwrite=args.overwrite)
+    print(f"wrote {path}/{HEADER}, {SOURCE} and README.md (the controller of "
+          f"{scn.name}, C99, Ts = {scn.sample_time:g} s)")
+    return 0
+
+
 def _cmd_sweep(args) -> int:
     from pneumadrive.experiments.campaign import sweep
 
@@ -767,6 +781,20 @@ def build_parser() -> argparse.ArgumentParser:
     fmu.add_argument("--allow-poor-fit", action="store_true",
                      help="run on a control model whose fit has R^2 below 0.96")
     fmu.set_defaults(func=_cmd_export_fmu)
+    xc = sub.add_parser("export-c", help="a scenario's controller as portable C99 (a .c and "
+                        "a .h, with a README)")
+    xc.add_argument("--bench", help=_BENCH)
+    xc.add_argument("scenario", help="a scenario file, or a built-in name")
+    xc.add_argument("--out", required=True, help="the folder to write")
+    xc.add_argument("--sensors", choices=("scenario", "ideal", "bench"), default="scenario",
+                    help="the chain the controller is fed by: the scenario's (default), ideal "
+                    "(it then reads the acceleration) or the bench's (it estimates it)")
+    xc.add_argument("--set", action="append", metavar="NAME=VALUE",
+                    help="change a dotted parameter, e.g. controller.k_p=200")
+    xc.add_argument("--overwrite", action="store_true", help="replace an existing folder")
+    xc.add_argument("--allow-poor-fit", action="store_true",
+                    help="export on a control model whose fit has R^2 below 0.96")
+    xc.set_defaults(func=_cmd_export_c)
     b = sub.add_parser("bench", help="print (or write) a bench parameter file, validated")
     b.add_argument("--bench", help="bench file to validate and normalise; default: built-in")
     b.add_argument("--out", help="write to this file instead of printing")

@@ -24,7 +24,8 @@ from pneumadrive.errors import ParameterError
 OWN_FILES = {"timeseries.csv", "timeseries.npz", "timeseries.parquet", "events.csv",
              "metrics.json", "figure.png", "seeds.json", "simulation.png",
              "control_model.json", "identification.png",
-             "bench.toml", "calibration.json", "friction-curve.png", "report.html"}
+             "bench.toml", "calibration.json", "friction-curve.png", "report.html",
+             "pneumadrive_controller.c", "pneumadrive_controller.h", "README.md"}
 #: the file names a command writes that carry a recording's or scenario's name
 OWN_PATTERNS = ("fit-*.png",)
 #: subfolders whose files are the command's, by pattern (calibrate's predictions)
