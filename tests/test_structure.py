@@ -25,7 +25,7 @@ LAYERS = (
     {"control"},
     {"engine"},
     {"experiments"},
-    {"fmi", "calibration"},
+    {"fmi", "calibration", "cexport"},
     {"cli", "__main__"},
 )
 LAYER = {part: i for i, parts in enumerate(LAYERS) for part in parts}
