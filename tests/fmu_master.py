@@ -79,7 +79,8 @@ class _Pair:
         _start(self.drive, float(duration))
         self.drive.exitInitializationMode()
         _start(self.ctrl, float(duration))
-        self.ctrl.setBoolean([self.cv["use_scenario_trajectory"]], [own_trajectory])
+        if "use_scenario_trajectory" in self.cv:    # the binary controller has none
+            self.ctrl.setBoolean([self.cv["use_scenario_trajectory"]], [own_trajectory])
         self.ctrl.exitInitializationMode()
         self.ref = pn.load_scenario("paper-fig10").trajectory.evaluate(
             np.arange(self.n + 1) * TS)
@@ -122,6 +123,11 @@ class _Pair:
 
 def loop(drive_path, ctrl_path, duration, out, own_trajectory):
     np.save(out, _Pair(drive_path, ctrl_path, duration, own_trajectory).run())
+
+
+def loop_bench(drive_path, ctrl_path, duration, out):
+    """The loop with a drive FMU on the bench chain (paper-fig10's own sensors)."""
+    np.save(out, _Pair(drive_path, ctrl_path, duration, False).run())
 
 
 def twice(drive_path, ctrl_path, duration, out):

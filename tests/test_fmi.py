@@ -4,6 +4,8 @@ valid by fmpy's checker, and co-simulated through fmpy they are run_scenario's l
 The co-simulations run in a process of their own (tests/fmu_master.py), as an FMU runs in
 a simulation tool: a pythonfmu binary shares its host's interpreter."""
 
+import os
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -74,6 +76,25 @@ def fmus3(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
+def binary(tmp_path_factory):
+    """The binary controller FMUs (compiled C, no Python) of paper-fig10, for ideal
+    sensors (it reads a_meas) and the bench chain (it runs Levant's differentiator), and
+    a drive FMU on the bench chain."""
+    if shutil.which("cc") is None and os.environ.get("PNEUMADRIVE_REQUIRE_COMPILER") != "1":
+        pytest.skip("no C compiler")
+    _warm()
+    folder = tmp_path_factory.mktemp("binary")
+    out = {"ideal": folder / "c-ideal.fmu", "bench": folder / "c-bench.fmu",
+           "drive-bench": folder / "drive-bench.fmu"}
+    assert main(["export-fmu", "controller", "paper-fig10", "--binary", "--sensors", "ideal",
+                 "--out", str(out["ideal"])]) == 0
+    assert main(["export-fmu", "controller", "paper-fig10", "--binary",
+                 "--out", str(out["bench"])]) == 0
+    assert main(["export-fmu", "drive", "paper-fig10", "--out", str(out["drive-bench"])]) == 0
+    return out
+
+
+@pytest.fixture(scope="module")
 def reference():
     scn = pn.load_scenario("paper-fig10").with_sensors(pn.SensorChain.ideal_sensors())
     return pn.run_scenario(scn).result
@@ -139,6 +160,62 @@ def test_the_fmi2_fmus_instantiate_again_and_side_by_side(fmus, reference, tmp_p
     n = runs.shape[1]
     assert np.max(np.abs(runs[0][:, 0] - reference["y"][:n])) <= 1e-12
     assert np.ptp(runs[0][:, 0]) > 1e-3
+
+
+def test_the_binary_controller_fmu_is_valid_and_has_no_python(binary):
+    from fmpy.validation import validate_fmu
+
+    for key in ("ideal", "bench"):
+        assert validate_fmu(str(binary[key])) == []
+        with zipfile.ZipFile(binary[key]) as z:
+            names = z.namelist()
+            md = z.read("modelDescription.xml").decode()
+        assert not any(n.endswith(".py") for n in names)
+        assert "binaries/linux64/pneumadrive_controller.so" in names
+        assert {"sources/pneumadrive_controller.c", "sources/fmi2_controller.c"} <= set(names)
+        assert 'needsExecutionTool="false"' in md and 'canGetAndSetFMUstate="true"' in md
+
+
+@pytest.mark.subprocess
+@pytest.mark.slow
+@pytest.mark.parametrize("chain", ["ideal", "bench"])
+def test_the_binary_controller_with_the_drive_fmu_is_run_scenario(binary, fmus, chain,
+                                                                   tmp_path):
+    """40 s of paper-fig10 co-simulated by fmpy: the C controller FMU with the drive FMU
+    gives run_scenario's commands, modes and positions to the bit, on ideal sensors and
+    on the bench chain (whose acceleration the C code estimates itself)."""
+    out = tmp_path / "loop.npy"
+    drive = fmus[0] if chain == "ideal" else binary["drive-bench"]
+    _master("loop", drive, binary[chain], DURATION, out)
+    rows = np.load(out)
+    scn = pn.load_scenario("paper-fig10")
+    if chain == "ideal":
+        scn = scn.with_sensors(pn.SensorChain.ideal_sensors())
+    r = pn.run_scenario(scn).result
+    assert rows.shape[0] == r.t.size
+    np.testing.assert_array_equal(rows[:, 0], r["y"])
+    np.testing.assert_array_equal(rows[:-1, 12], r["u_P"][:-1])
+    np.testing.assert_array_equal(rows[:-1, 13], r["u_N"][:-1])
+    np.testing.assert_array_equal(rows[:, 14], r["ctrl_mode"])
+    assert 0 < np.count_nonzero(rows[:, 14]) < rows.shape[0]
+
+
+@pytest.mark.subprocess
+def test_the_binary_controller_instantiates_again_and_side_by_side(binary, fmus, tmp_path):
+    out = tmp_path / "twice.npy"
+    _master("twice", fmus[0], binary["ideal"], 2.0, out)
+    runs = np.load(out)
+    for other in runs[1:]:
+        np.testing.assert_array_equal(other, runs[0])
+
+
+@pytest.mark.subprocess
+def test_the_binary_controller_started_on_zeros_says_so_without_debug_logging(binary):
+    """Through the FMI logger, which fmpy prints whether or not debug logging is on."""
+    out, _ = _master("zeros", binary["ideal"], stderr=True)
+    assert "refused: fmi2DoStep failed" in out
+    assert "[ERROR] pneumadrive controller: the first measurement is not a drive's: " \
+           "p_P_meas = 0 Pa" in out
 
 
 @pytest.mark.subprocess

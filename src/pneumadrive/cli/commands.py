@@ -57,7 +57,8 @@ EXAMPLES = {
                "pneumadrive sweep paper-fig10 --seeds 200 --out out/fig10-seeds && "
                "pneumadrive report out/fig10-seeds --run 17"],
     "export-fmu": ["pneumadrive export-fmu drive paper-fig10 --out drive.fmu",
-                   "pneumadrive export-fmu controller paper-fig10 --fmi 3 --out controller.fmu"],
+                   "pneumadrive export-fmu controller paper-fig10 --fmi 3 --out controller.fmu",
+                   "pneumadrive export-fmu controller no-stick-slip --binary --out c.fmu"],
     "export-c": ["pneumadrive export-c no-stick-slip --out c-controller",
                  "pneumadrive export-c paper-fig10 --bench mydrive/bench.toml --out c-fig10"],
     "bench": ["pneumadrive bench > mybench.toml",
@@ -509,17 +510,23 @@ def _cmd_export_fmu(args) -> int:
     from pneumadrive.fmi import export_fmu
 
     library = {"2": "pythonfmu", "3": "pythonfmu3"}[args.fmi]
-    try:
-        __import__(library)
-    except ImportError:
-        raise ParameterError(f"export-fmu --fmi {args.fmi}: needs {library} (pip install "
-                             "'pneumadrive[fmi]')") from None
+    if not args.binary:
+        try:
+            __import__(library)
+        except ImportError:
+            raise ParameterError(f"export-fmu --fmi {args.fmi}: needs {library} (pip "
+                                 "install 'pneumadrive[fmi]')") from None
     scn = _with_sensors(_load(args.scenario, _settings(args.set), args.allow_poor_fit,
                               args.bench),
                         args.sensors)
-    path = export_fmu(args.kind, scn, args.out, fmi=args.fmi, overwrite=args.overwrite)
-    print(f"wrote {path} (FMI {args.fmi}.0 co-simulation, Ts = {scn.sample_time:g} s; it "
-          f"runs this machine's Python, which needs pneumadrive installed)")
+    path = export_fmu(args.kind, scn, args.out, fmi=args.fmi, overwrite=args.overwrite,
+                      binary=args.binary)
+    if args.binary:
+        print(f"wrote {path} (FMI 2.0 co-simulation, Ts = {scn.sample_time:g} s; compiled C, "
+              "no Python inside; its sources/ build it for another platform)")
+    else:
+        print(f"wrote {path} (FMI {args.fmi}.0 co-simulation, Ts = {scn.sample_time:g} s; it "
+              f"runs this machine's Python, which needs pneumadrive installed)")
     return 0
 
 
@@ -777,6 +784,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="change a dotted parameter, e.g. supply.supply_pressure=\"6 bar\"")
     fmu.add_argument("--fmi", choices=("2", "3"), default="2",
                      help="FMI version: 2 (pythonfmu, default) or 3 (pythonfmu3)")
+    fmu.add_argument("--binary", action="store_true",
+                     help="the controller compiled from C with the system compiler, no "
+                     "Python inside (FMI 2.0)")
     fmu.add_argument("--overwrite", action="store_true", help="replace an existing FMU file")
     fmu.add_argument("--allow-poor-fit", action="store_true",
                      help="run on a control model whose fit has R^2 below 0.96")

@@ -89,7 +89,8 @@ def _builder(fmi: str):
     return module.FmuBuilder
 
 
-def export_fmu(kind: str, scenario, out, *, fmi: str = "2.0", overwrite: bool = False) -> Path:
+def export_fmu(kind: str, scenario, out, *, fmi: str = "2.0", overwrite: bool = False,
+               binary: bool = False) -> Path:
     """Write the FMU of a scenario's drive or controller to ``out`` (a ``.fmu`` path).
 
     Parameters
@@ -98,6 +99,8 @@ def export_fmu(kind: str, scenario, out, *, fmi: str = "2.0", overwrite: bool = 
     scenario : Scenario, or a scenario's name or file
     out : path ending in ``.fmu``; an existing file is refused unless ``overwrite``
     fmi : "2.0" (pythonfmu) or "3.0" (pythonfmu3)
+    binary : the controller compiled from C, no Python inside (FMI 2.0;
+        :mod:`pneumadrive.fmi.binary`), built with the system C compiler
 
     The file is whole or absent: it is built aside and renamed into place.
     """
@@ -117,6 +120,15 @@ def export_fmu(kind: str, scenario, out, *, fmi: str = "2.0", overwrite: bool = 
         raise ParameterError(f"--out = {str(out)!r}: exists (give --overwrite to replace it)")
     if not out.parent.is_dir():
         raise ParameterError(f"--out = {str(out)!r}: no folder {str(out.parent)!r}")
+    if binary:
+        if kind != "controller":
+            raise ParameterError("export-fmu --binary: the controller only (the drive's "
+                                 "plant runs in Python and numba)")
+        if fmi != "2.0":
+            raise ParameterError("export-fmu --binary: FMI 2.0 only (give --fmi 2)")
+        from pneumadrive.fmi.binary import export_binary_controller
+
+        return export_binary_controller(scn, out)
     builder = _builder(fmi)
 
     data = scn.to_dict()
