@@ -5,6 +5,7 @@ their own, as they would in Simulink or OpenModelica).
     python fmu_master.py loop DRIVE.fmu CONTROLLER.fmu DURATION OUT.npz [--scenario-trajectory]
     python fmu_master.py openloop DRIVE.fmu DURATION OUT.npz [NAME=VALUE ...]
     python fmu_master.py twice DRIVE.fmu CONTROLLER.fmu DURATION OUT.npy
+    python fmu_master.py closed LOOP.fmu DURATION OUT.npy
     python fmu_master.py missing FMU.fmu
     python fmu_master.py zeros CONTROLLER.fmu
     python fmu_master.py badstep DRIVE.fmu
@@ -163,6 +164,14 @@ def openloop(drive_path, duration, out, *changes):
     np.save(out, np.column_stack([res["time"], res["y"], res["p_P"], res["p_N"]]))
 
 
+def closed(loop_path, duration, out):
+    """fmpy's simulate_fmu on the closed-loop FMU: no inputs, its outputs each sample."""
+    res = simulate_fmu(loop_path, stop_time=float(duration), output_interval=TS, step_size=TS,
+                       output=["y", "p_N", "u_P", "ctrl_mode"])
+    np.save(out, np.column_stack([res["time"], res["y"], res["p_N"], res["u_P"],
+                                  res["ctrl_mode"]]))
+
+
 def missing(fmu_path):
     """Instantiate the FMU in a Python that cannot import pneumadrive (debug logging off,
     as fmpy's default)."""
@@ -209,6 +218,8 @@ if __name__ == "__main__":
         loop(*[r for r in rest if not r.startswith("--")], own)
     elif cmd == "twice":
         twice(*rest)
+    elif cmd == "closed":
+        closed(*rest)
     elif cmd == "missing":
         missing(*rest)
     elif cmd == "zeros":

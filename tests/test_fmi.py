@@ -24,6 +24,7 @@ pytest.importorskip("pythonfmu")
 fmpy_validation = pytest.importorskip("fmpy.validation")
 
 MASTER = Path(__file__).with_name("fmu_master.py")
+COSIM = Path(__file__).with_name("cosim_master.py")
 DURATION = 40.0
 
 
@@ -216,6 +217,80 @@ def test_the_binary_controller_started_on_zeros_says_so_without_debug_logging(bi
     assert "refused: fmi2DoStep failed" in out
     assert "[ERROR] pneumadrive controller: the first measurement is not a drive's: " \
            "p_P_meas = 0 Pa" in out
+
+
+def _cosim(*args, timeout=900):
+    done = subprocess.run([sys.executable, str(COSIM), *map(str, args)], capture_output=True,
+                          text=True, timeout=timeout)
+    assert done.returncode == 0, done.stderr[-3000:]
+
+
+@pytest.fixture(scope="module")
+def closed_loop(tmp_path_factory):
+    _warm()
+    path = tmp_path_factory.mktemp("loop") / "loop.fmu"
+    assert main(["export-fmu", "closed-loop", "paper-fig10", "--out", str(path)]) == 0
+    return path
+
+
+@pytest.mark.subprocess
+@pytest.mark.slow
+def test_the_closed_loop_fmu_is_run_scenario_in_fmpy_and_in_libcosim(closed_loop, tmp_path):
+    """Drive, bench chain and controller in one FMU: 40 s of paper-fig10 in fmpy's
+    simulate_fmu and in libcosim (a master that exchanges values between steps) equal
+    run_scenario's positions, pressures, commands and modes to the bit at every step."""
+    from fmpy.validation import validate_fmu
+
+    assert validate_fmu(str(closed_loop)) == []
+    r = pn.run_scenario("paper-fig10").result
+    _master("closed", closed_loop, DURATION, tmp_path / "fmpy.npy")
+    rows = np.load(tmp_path / "fmpy.npy")
+    k = np.rint(rows[:, 0] / 1e-3).astype(int)
+    assert rows.shape[0] == r.t.size and np.array_equal(k, np.arange(r.t.size))
+    for j, name in ((1, "y"), (2, "p_N"), (3, "u_P"), (4, "ctrl_mode")):
+        np.testing.assert_array_equal(rows[:, j], r[name][k], err_msg=name)
+    _cosim("closed", closed_loop, DURATION, tmp_path / "cosim.npy")
+    rows = np.load(tmp_path / "cosim.npy")
+    k = np.rint(rows[:, 0] / 1e-3).astype(int)
+    assert rows.shape[0] >= r.t.size - 2 and k[-1] >= r.t.size - 2
+    for j, name in ((1, "y"), (2, "p_N"), (3, "u_P")):
+        np.testing.assert_array_equal(rows[:, j], r[name][k], err_msg=name)
+
+
+class _OneSampleLate:
+    """A controller's command one sample late (0 V at the first sample)."""
+
+    def __init__(self, inner):
+        self.inner = inner
+
+    def reset(self, m, r):
+        self.inner.reset(m, r)
+        self.last = (0.0, 0.0)
+
+    def step(self, t, m, r):
+        out, self.last = self.last, tuple(self.inner.step(t, m, r))
+        return out
+
+
+@pytest.mark.subprocess
+@pytest.mark.slow
+def test_a_jacobi_master_hands_the_split_pair_its_command_one_sample_late(fmus, tmp_path):
+    """The drive FMU (ideal sensors) and the controller FMU in libcosim: the run of
+    run_scenario's loop with the controller's command one sample late, to the bit, and
+    so not run_scenario's (the docs give how far)."""
+    from pneumadrive.experiments.scenario import build_controller
+
+    _cosim("split", fmus[0], fmus[1], DURATION, tmp_path / "split.npy")
+    rows = np.load(tmp_path / "split.npy")
+    k = np.rint(rows[:, 0] / 1e-3).astype(int)
+    scn = pn.load_scenario("paper-fig10").with_sensors(pn.SensorChain.ideal_sensors())
+    late = pn.simulate(scn.bench, _OneSampleLate(build_controller(scn, pn.identify(scn.bench)[0])),
+                       trajectory=scn.trajectory, sample_time=scn.sample_time,
+                       substeps=scn.substeps, initial=scn.initial, sensors=scn.sensors)
+    np.testing.assert_array_equal(rows[:, 1], late["y"][k])
+    np.testing.assert_array_equal(rows[:, 2], late["p_N"][k])
+    on_time = pn.run_scenario(scn).result
+    assert np.abs(rows[:, 1] - on_time["y"][k]).max() > 1e-5
 
 
 @pytest.mark.subprocess

@@ -58,7 +58,8 @@ EXAMPLES = {
                "pneumadrive report out/fig10-seeds --run 17"],
     "export-fmu": ["pneumadrive export-fmu drive paper-fig10 --out drive.fmu",
                    "pneumadrive export-fmu controller paper-fig10 --fmi 3 --out controller.fmu",
-                   "pneumadrive export-fmu controller no-stick-slip --binary --out c.fmu"],
+                   "pneumadrive export-fmu controller no-stick-slip --binary --out c.fmu",
+                   "pneumadrive export-fmu closed-loop paper-fig10 --out loop.fmu"],
     "export-c": ["pneumadrive export-c no-stick-slip --out c-controller",
                  "pneumadrive export-c paper-fig10 --bench mydrive/bench.toml --out c-fig10"],
     "bench": ["pneumadrive bench > mybench.toml",
@@ -774,7 +775,7 @@ def build_parser() -> argparse.ArgumentParser:
     fmu = sub.add_parser("export-fmu", help="a scenario's drive or controller as an FMI 2.0 "
                          "or 3.0 co-simulation FMU (needs the fmi extra)")
     fmu.add_argument("--bench", help=_BENCH)
-    fmu.add_argument("kind", choices=("drive", "controller"))
+    fmu.add_argument("kind", choices=("drive", "controller", "closed-loop"))
     fmu.add_argument("scenario", help="a scenario file, or a built-in name")
     fmu.add_argument("--out", required=True, help="the FMU file (NAME.fmu)")
     fmu.add_argument("--sensors", choices=("scenario", "ideal", "bench"), default="scenario",

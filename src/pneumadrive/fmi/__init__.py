@@ -31,12 +31,14 @@ from xml.etree import ElementTree as ET
 from pneumadrive._version import __version__
 from pneumadrive.io.outfolder import write_atomic
 from pneumadrive.errors import ParameterError
-from pneumadrive.fmi.variables import Var, base_units, controller_variables, drive_variables
+from pneumadrive.fmi.variables import (Var, base_units, closed_loop_variables,
+                                       controller_variables, drive_variables)
 
-KINDS = ("drive", "controller")
+KINDS = ("drive", "controller", "closed-loop")
 FMI_VERSIONS = ("2.0", "3.0")
 _CLASS = {"drive": ("PneumadriveDrive", "DriveSlave"),
-          "controller": ("PneumadriveController", "ControllerSlave")}
+          "controller": ("PneumadriveController", "ControllerSlave"),
+          "closed-loop": ("PneumadriveClosedLoop", "LoopSlave")}
 # FMI version -> (the library that packs it, the module of its slaves)
 _LIBRARY = {"2.0": ("pythonfmu", "slaves"), "3.0": ("pythonfmu3", "slaves3")}
 
@@ -120,6 +122,12 @@ def export_fmu(kind: str, scenario, out, *, fmi: str = "2.0", overwrite: bool = 
         raise ParameterError(f"--out = {str(out)!r}: exists (give --overwrite to replace it)")
     if not out.parent.is_dir():
         raise ParameterError(f"--out = {str(out)!r}: no folder {str(out.parent)!r}")
+    if kind == "closed-loop":
+        if fmi != "2.0":
+            raise ParameterError("export-fmu closed-loop: FMI 2.0 only (give --fmi 2)")
+        if scn.guard.enabled:
+            raise ParameterError(f"export-fmu closed-loop {scn.name}: the scenario has a "
+                                 "guard, which the closed-loop FMU does not run")
     if binary:
         if kind != "controller":
             raise ParameterError("export-fmu --binary: the controller only (the drive's "
@@ -151,7 +159,7 @@ def export_fmu(kind: str, scenario, out, *, fmi: str = "2.0", overwrite: bool = 
             {"kind": kind, "pneumadrive": __version__, "scenario": scn.name, "fmi": fmi}),
             encoding="utf-8")
         files += [src / "scenario.toml", src / "export.json"]
-        script = src / f"pneumadrive_{kind}.py"
+        script = src / f"pneumadrive_{kind.replace('-', '_')}.py"
         script.write_text(_script(kind, fmi), encoding="utf-8")
         module = script.stem
         try:  # into a folder of its own: pythonfmu names the file after the model
@@ -161,7 +169,9 @@ def export_fmu(kind: str, scenario, out, *, fmi: str = "2.0", overwrite: bool = 
             while str(src) in sys.path:
                 sys.path.remove(str(src))
         if fmi == "2.0":  # pythonfmu writes neither units nor ranges nor InitialUnknowns
-            table = drive_variables_for(scn) if kind == "drive" else controller_variables()
+            table = (drive_variables_for(scn) if kind == "drive" else controller_variables()
+                     if kind == "controller" else closed_loop_variables(
+                         seeded=not scn.sensors.ideal, seed=scn.sensors.seed))
             write_atomic(out, lambda p: _with_units(built, p, table))
         else:  # pythonfmu3 declares the units itself
             write_atomic(out, lambda p: shutil.copyfile(built, p))

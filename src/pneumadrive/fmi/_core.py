@@ -291,3 +291,75 @@ class ControllerCore(Core):
         v["ctrl_mode"], v["p_P_d"], v["p_N_d"] = int(mode), float(p_p_d), float(p_n_d)
         for name, value in zip(("y_d", "v_d", "a_d", "j_d"), r):
             v[f"reference.{name}"] = value
+
+
+class LoopCore(Core):
+    """Drive, measurement chain and controller in one (``export-fmu closed-loop``): the
+    scenario's run, sample by sample, as simulate's loop runs it. At each communication
+    point the outputs are that sample's row of run_scenario's Result: the state, its
+    measurement, and the command computed from it (applied over the next sample)."""
+
+    kind = "closed-loop"
+
+    def variables(self):
+        from pneumadrive.fmi.variables import closed_loop_variables
+
+        scn = self.scenario
+        return closed_loop_variables(seeded=not scn.sensors.ideal, seed=scn.sensors.seed)
+
+    def initialise(self):
+        from pneumadrive.control.base import Reference
+        from pneumadrive.control.model import identify
+        from pneumadrive.engine.steppable import Drive
+        from pneumadrive.experiments.scenario import build_controller
+
+        scn = self.scenario
+        seed = self._changed().pop("sensors.seed", None)
+        sensors = scn.sensors if seed is None else scn.sensors.with_seed(int(seed))
+        model, _ = identify(scn.bench, u_step=scn.identification.u_step,
+                            n_p=scn.identification.pressures,
+                            allow_poor_fit=scn.identification.allow_poor_fit)
+        self.controller = build_controller(scn, model)
+        initial = scn.initial
+        if initial.position is None:
+            initial = dataclasses.replace(initial, position=float(
+                scn.trajectory.evaluate(np.array([self.t0]))[0, 0]))
+        end = self.stop if self.stop is not None else self.t0 + scn.trajectory.end
+        n = max(1, int(round((end - self.t0) / self.sample_time)))
+        self._reference = scn.trajectory.evaluate(self.t0 + np.arange(n + 1)
+                                                  * self.sample_time).T.tolist()
+        self.drive = Drive(scn.bench, sample_time=self.sample_time, substeps=scn.substeps,
+                           sensors=sensors, initial=initial, faults=scn.faults)
+        self._Reference = Reference
+        self._control(first=True)
+
+    def _control(self, first=False):
+        """The command of the current sample, from its measurement, and the outputs."""
+        t = self.t0 + self.k * self.sample_time
+        m = self.drive.measurement
+        if self.k < len(self._reference):
+            r = self._Reference(*self._reference[self.k])
+        else:
+            r = self._Reference(*self.scenario.trajectory.evaluate(np.array([t]))[:, 0].tolist())
+        if first:
+            self.controller.reset(m, r)
+        self.u = tuple(float(x) for x in self.controller.step(t, m, r))
+        now = self.drive.signals()
+        v = self.values
+        for name in ("y", "v", "a", "p_P", "p_N", "T_P", "T_N", "x_P", "x_N", "F_a", "F_f",
+                     "mode"):
+            v[name] = now[name]
+        for name, value in zip(("y_meas", "v_meas", "a_meas", "p_P_meas", "p_N_meas"), m):
+            v[name] = float(value)
+        v["u_P"], v["u_N"] = self.u
+        monitor = getattr(self.controller, "monitor", None)
+        mode, p_p_d, p_n_d = monitor() if monitor else (0, 0.0, 0.0)
+        v["ctrl_mode"], v["p_P_d"], v["p_N_d"] = int(mode), float(p_p_d), float(p_n_d)
+        for name, value in zip(("y_d", "v_d", "a_d", "j_d"), r):
+            v[f"reference.{name}"] = float(value)
+
+    def advance(self, current_time, step_size):
+        for _ in range(self._samples(current_time, step_size)):
+            self.drive.step(*self.u)
+            self.k += 1
+            self._control()

@@ -16,7 +16,7 @@ from pythonfmu import (Boolean, DefaultExperiment, Fmi2Causality, Fmi2Initial, F
                        Fmi2Variability, Integer, Real)
 from pythonfmu.enums import Fmi2Status
 
-from pneumadrive.fmi._core import Adapter, ControllerCore, DriveCore
+from pneumadrive.fmi._core import Adapter, ControllerCore, DriveCore, LoopCore
 
 TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
 CAUSALITY = {"input": Fmi2Causality.input, "output": Fmi2Causality.output,
@@ -67,3 +67,9 @@ class ControllerSlave(_Slave):
     """The controller FMU (FMI 2.0)."""
 
     core_class = ControllerCore
+
+
+class LoopSlave(_Slave):
+    """The closed-loop FMU (FMI 2.0): drive, chain and controller in one."""
+
+    core_class = LoopCore

@@ -109,6 +109,23 @@ def controller_variables() -> tuple[Var, ...]:
     return tuple(out)
 
 
+def closed_loop_variables(*, seeded: bool, seed: int) -> tuple[Var, ...]:
+    """The closed-loop FMU (drive, chain and controller in one): no inputs; outputs the
+    drive's true and measured signals, the commands, the supervisor's mode and pressure
+    references and the reference; a parameter the noise seed (with the bench's
+    sensors)."""
+    out = [_signal(n, "output") for n in DRIVE_TRUE + MEASURED]
+    out += [_signal("u_P", "output"), _signal("u_N", "output"),
+            _signal("ctrl_mode", "output"),
+            _signal("p_P_d", "output"), _signal("p_N_d", "output")]
+    out += [_signal(n, "output", rename=f"reference.{n}") for n in REFERENCE]
+    if seeded:
+        out.append(Var("sensors.seed", "Integer", "parameter", "1",
+                       "seed of the measurement chain's noise", start=int(seed),
+                       key="sensors.seed"))
+    return tuple(out)
+
+
 # --- SI base units of the unit spellings, for FMI's UnitDefinitions ---------------------
 _BASE = {
     "m": {"m": 1}, "kg": {"kg": 1}, "s": {"s": 1}, "K": {"K": 1}, "A": {"A": 1},
