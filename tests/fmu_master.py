@@ -3,6 +3,7 @@ test_fmi.py (a pythonfmu FMU shares its host's interpreter: the FMUs get a proce
 their own, as they would in Simulink or OpenModelica).
 
     python fmu_master.py loop DRIVE.fmu CONTROLLER.fmu DURATION OUT.npz [--scenario-trajectory]
+        [--scenario=NAME]   (the reference: NAME's trajectory; default paper-fig10)
     python fmu_master.py openloop DRIVE.fmu DURATION OUT.npz [NAME=VALUE ...]
     python fmu_master.py twice DRIVE.fmu CONTROLLER.fmu DURATION OUT.npy
     python fmu_master.py closed LOOP.fmu DURATION OUT.npy
@@ -40,6 +41,7 @@ class _Fmu3:
         self.getInteger, self.setBoolean = fmu.getInt32, fmu.setBoolean
         self.instantiate, self.exitInitializationMode = fmu.instantiate, fmu.exitInitializationMode
         self.doStep, self.terminate = fmu.doStep, fmu.terminate
+        self.freeInstance = fmu.freeInstance
 
     def setupExperiment(self, startTime, stopTime):
         self.times = (startTime, stopTime)
@@ -71,7 +73,8 @@ class _Pair:
     (the controller on the drive's measurement and the reference, then the drive on its
     commands), recording a row a sample."""
 
-    def __init__(self, drive_path, ctrl_path, duration, own_trajectory, name=""):
+    def __init__(self, drive_path, ctrl_path, duration, own_trajectory, name="",
+                 scenario="paper-fig10"):
         import pneumadrive as pn
 
         self.n = int(round(float(duration) / TS))
@@ -83,7 +86,7 @@ class _Pair:
         if "use_scenario_trajectory" in self.cv:    # the binary controller has none
             self.ctrl.setBoolean([self.cv["use_scenario_trajectory"]], [own_trajectory])
         self.ctrl.exitInitializationMode()
-        self.ref = pn.load_scenario("paper-fig10").trajectory.evaluate(
+        self.ref = pn.load_scenario(scenario).trajectory.evaluate(
             np.arange(self.n + 1) * TS)
         self.rows = np.empty((self.n + 1, len(TRUE) + len(MEASURED) + 3))
         self.u = [0.0, 0.0]
@@ -122,13 +125,9 @@ class _Pair:
             fmu.freeInstance()
 
 
-def loop(drive_path, ctrl_path, duration, out, own_trajectory):
-    np.save(out, _Pair(drive_path, ctrl_path, duration, own_trajectory).run())
-
-
-def loop_bench(drive_path, ctrl_path, duration, out):
-    """The loop with a drive FMU on the bench chain (paper-fig10's own sensors)."""
-    np.save(out, _Pair(drive_path, ctrl_path, duration, False).run())
+def loop(drive_path, ctrl_path, duration, out, own_trajectory, scenario="paper-fig10"):
+    np.save(out, _Pair(drive_path, ctrl_path, duration, own_trajectory,
+                       scenario=scenario).run())
 
 
 def twice(drive_path, ctrl_path, duration, out):
@@ -164,12 +163,16 @@ def openloop(drive_path, duration, out, *changes):
     np.save(out, np.column_stack([res["time"], res["y"], res["p_P"], res["p_N"]]))
 
 
-def closed(loop_path, duration, out):
-    """fmpy's simulate_fmu on the closed-loop FMU: no inputs, its outputs each sample."""
-    res = simulate_fmu(loop_path, stop_time=float(duration), output_interval=TS, step_size=TS,
-                       output=["y", "p_N", "u_P", "ctrl_mode"])
-    np.save(out, np.column_stack([res["time"], res["y"], res["p_N"], res["u_P"],
-                                  res["ctrl_mode"]]))
+def closed(loop_path, duration, out, times="1"):
+    """fmpy's simulate_fmu on the closed-loop FMU (no inputs), ``times`` times in this
+    process: its outputs each sample, stacked."""
+    runs = []
+    for _ in range(int(times)):
+        res = simulate_fmu(loop_path, stop_time=float(duration), output_interval=TS,
+                           step_size=TS, output=["y", "p_N", "u_P", "ctrl_mode"])
+        runs.append(np.column_stack([res["time"], res["y"], res["p_N"], res["u_P"],
+                                     res["ctrl_mode"]]))
+    np.save(out, np.stack(runs) if len(runs) > 1 else runs[0])
 
 
 def missing(fmu_path):
@@ -215,7 +218,8 @@ if __name__ == "__main__":
     cmd, *rest = sys.argv[1:]
     if cmd == "loop":
         own = "--scenario-trajectory" in rest
-        loop(*[r for r in rest if not r.startswith("--")], own)
+        named = [r.split("=", 1)[1] for r in rest if r.startswith("--scenario=")]
+        loop(*[r for r in rest if not r.startswith("--")], own, *named)
     elif cmd == "twice":
         twice(*rest)
     elif cmd == "closed":

@@ -202,6 +202,44 @@ def test_the_binary_controller_with_the_drive_fmu_is_run_scenario(binary, fmus, 
 
 
 @pytest.mark.subprocess
+def test_the_fmi3_fmus_and_the_closed_loop_fmu_instantiate_again(fmus3, closed_loop, tmp_path):
+    """The other Python FMUs: the FMI 3.0 pair run, freed, run again and two side by side;
+    the closed-loop FMU simulated twice in one process."""
+    out = tmp_path / "twice3.npy"
+    _master("twice", fmus3[0], fmus3[1], 1.0, out)
+    runs = np.load(out)
+    assert runs.shape[0] == 4
+    for other in runs[1:]:
+        np.testing.assert_array_equal(other, runs[0])
+    _master("closed", closed_loop, 1.0, tmp_path / "closed2.npy", 2)
+    runs = np.load(tmp_path / "closed2.npy")
+    assert runs.shape[0] == 2 and runs.shape[1] == 1001
+    np.testing.assert_array_equal(runs[1], runs[0])
+
+
+@pytest.mark.subprocess
+@pytest.mark.slow
+def test_the_binary_settle_controller_with_the_drive_fmu_is_run_scenario(tmp_path):
+    """no-stick-slip (the settle supervisor, the most stateful), bench chain: the binary
+    controller FMU with the drive FMU in fmpy gives run_scenario's commands to the bit
+    (tests/fmu_master.py follows paper-fig10's trajectory: the master is told the
+    scenario)."""
+    drive, ctrl = tmp_path / "drive.fmu", tmp_path / "ctrl.fmu"
+    assert main(["export-fmu", "drive", "no-stick-slip", "--out", str(drive)]) == 0
+    assert main(["export-fmu", "controller", "no-stick-slip", "--binary",
+                 "--out", str(ctrl)]) == 0
+    out = tmp_path / "loop.npy"
+    scn = pn.load_scenario("no-stick-slip")
+    _master("loop", drive, ctrl, scn.trajectory.end, out, "--scenario=no-stick-slip")
+    rows = np.load(out)
+    r = pn.run_scenario(scn).result
+    assert rows.shape[0] == r.t.size
+    np.testing.assert_array_equal(rows[:-1, 12], r["u_P"][:-1])
+    np.testing.assert_array_equal(rows[:, 14], r["ctrl_mode"])
+    assert np.count_nonzero(rows[:, 14] == 2) > 0     # the knocks ran
+
+
+@pytest.mark.subprocess
 def test_the_binary_controller_instantiates_again_and_side_by_side(binary, fmus, tmp_path):
     out = tmp_path / "twice.npy"
     _master("twice", fmus[0], binary["ideal"], 2.0, out)
