@@ -86,12 +86,14 @@ def binary(tmp_path_factory):
     _warm()
     folder = tmp_path_factory.mktemp("binary")
     out = {"ideal": folder / "c-ideal.fmu", "bench": folder / "c-bench.fmu",
-           "drive-bench": folder / "drive-bench.fmu"}
+           "drive-bench": folder / "drive-bench.fmu", "ideal3": folder / "c-ideal3.fmu"}
     assert main(["export-fmu", "controller", "paper-fig10", "--binary", "--sensors", "ideal",
                  "--out", str(out["ideal"])]) == 0
     assert main(["export-fmu", "controller", "paper-fig10", "--binary",
                  "--out", str(out["bench"])]) == 0
     assert main(["export-fmu", "drive", "paper-fig10", "--out", str(out["drive-bench"])]) == 0
+    assert main(["export-fmu", "controller", "paper-fig10", "--binary", "--fmi", "3",
+                 "--sensors", "ideal", "--out", str(out["ideal3"])]) == 0
     return out
 
 
@@ -166,15 +168,21 @@ def test_the_fmi2_fmus_instantiate_again_and_side_by_side(fmus, reference, tmp_p
 def test_the_binary_controller_fmu_is_valid_and_has_no_python(binary):
     from fmpy.validation import validate_fmu
 
-    for key in ("ideal", "bench"):
+    for key in ("ideal", "bench", "ideal3"):
         assert validate_fmu(str(binary[key])) == []
         with zipfile.ZipFile(binary[key]) as z:
             names = z.namelist()
             md = z.read("modelDescription.xml").decode()
         assert not any(n.endswith(".py") for n in names)
-        assert "binaries/linux64/pneumadrive_controller.so" in names
-        assert {"sources/pneumadrive_controller.c", "sources/fmi2_controller.c"} <= set(names)
-        assert 'needsExecutionTool="false"' in md and 'canGetAndSetFMUstate="true"' in md
+        if key == "ideal3":
+            assert 'fmiVersion="3.0"' in md and 'canGetAndSetFMUState="true"' in md
+            assert "binaries/x86_64-linux/pneumadrive_controller.so" in names
+            assert {"sources/fmi3_controller.c", "sources/buildDescription.xml"} <= set(names)
+        else:
+            assert "binaries/linux64/pneumadrive_controller.so" in names
+            assert "sources/fmi2_controller.c" in names
+            assert 'needsExecutionTool="false"' in md and 'canGetAndSetFMUstate="true"' in md
+        assert "sources/pneumadrive_controller.c" in names
 
 
 @pytest.mark.subprocess
@@ -219,6 +227,19 @@ def test_the_fmi3_fmus_and_the_closed_loop_fmu_instantiate_again(fmus3, closed_l
 
 @pytest.mark.subprocess
 @pytest.mark.slow
+def test_the_fmi3_binary_controller_with_the_fmi3_drive_is_run_scenario(binary, fmus3,
+                                                                         reference, tmp_path):
+    out = tmp_path / "loop3.npy"
+    _master("loop", fmus3[0], binary["ideal3"], DURATION, out)
+    rows = np.load(out)
+    assert rows.shape[0] == reference.t.size
+    np.testing.assert_array_equal(rows[:, 0], reference["y"])
+    np.testing.assert_array_equal(rows[:-1, 12], reference["u_P"][:-1])
+    np.testing.assert_array_equal(rows[:, 14], reference["ctrl_mode"])
+
+
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_the_binary_settle_controller_with_the_drive_fmu_is_run_scenario(tmp_path):
     """no-stick-slip (the settle supervisor, the most stateful), bench chain: the binary
     controller FMU with the drive FMU in fmpy gives run_scenario's commands to the bit
@@ -240,12 +261,20 @@ def test_the_binary_settle_controller_with_the_drive_fmu_is_run_scenario(tmp_pat
 
 
 @pytest.mark.subprocess
-def test_the_binary_controller_instantiates_again_and_side_by_side(binary, fmus, tmp_path):
-    out = tmp_path / "twice.npy"
-    _master("twice", fmus[0], binary["ideal"], 2.0, out)
-    runs = np.load(out)
-    for other in runs[1:]:
-        np.testing.assert_array_equal(other, runs[0])
+def test_the_binary_controller_instantiates_again_and_side_by_side(binary, fmus, fmus3,
+                                                                   tmp_path):
+    """FMI 2.0 and 3.0: run, freed, run again, two side by side; four equal runs, the
+    same as run_scenario's."""
+    scn = pn.load_scenario("paper-fig10").with_sensors(pn.SensorChain.ideal_sensors())
+    ref = pn.run_scenario(scn).result
+    for drive, ctrl in ((fmus[0], binary["ideal"]), (fmus3[0], binary["ideal3"])):
+        out = tmp_path / "twice.npy"
+        _master("twice", drive, ctrl, 2.0, out)
+        runs = np.load(out)
+        for other in runs[1:]:
+            np.testing.assert_array_equal(other, runs[0])
+        n = runs.shape[1]
+        np.testing.assert_array_equal(runs[0][:-1, 12], ref["u_P"][:n - 1])
 
 
 @pytest.mark.subprocess

@@ -523,8 +523,8 @@ def _cmd_export_fmu(args) -> int:
     path = export_fmu(args.kind, scn, args.out, fmi=args.fmi, overwrite=args.overwrite,
                       binary=args.binary)
     if args.binary:
-        print(f"wrote {path} (FMI 2.0 co-simulation, Ts = {scn.sample_time:g} s; compiled C, "
-              "no Python inside; its sources/ build it for another platform)")
+        print(f"wrote {path} (FMI {args.fmi}.0 co-simulation, Ts = {scn.sample_time:g} s; "
+              "compiled C, no Python inside; its sources/ build it for another platform)")
     else:
         print(f"wrote {path} (FMI {args.fmi}.0 co-simulation, Ts = {scn.sample_time:g} s; it "
               f"runs this machine's Python, which needs pneumadrive installed)")
@@ -787,7 +787,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="FMI version: 2 (pythonfmu, default) or 3 (pythonfmu3)")
     fmu.add_argument("--binary", action="store_true",
                      help="the controller compiled from C with the system compiler, no "
-                     "Python inside (FMI 2.0)")
+                     "Python inside")
     fmu.add_argument("--overwrite", action="store_true", help="replace an existing FMU file")
     fmu.add_argument("--allow-poor-fit", action="store_true",
                      help="run on a control model whose fit has R^2 below 0.96")

@@ -101,8 +101,8 @@ def export_fmu(kind: str, scenario, out, *, fmi: str = "2.0", overwrite: bool = 
     scenario : Scenario, or a scenario's name or file
     out : path ending in ``.fmu``; an existing file is refused unless ``overwrite``
     fmi : "2.0" (pythonfmu) or "3.0" (pythonfmu3)
-    binary : the controller compiled from C, no Python inside (FMI 2.0;
-        :mod:`pneumadrive.fmi.binary`), built with the system C compiler
+    binary : the controller compiled from C, no Python inside
+        (:mod:`pneumadrive.fmi.binary`), built with the system C compiler
 
     The file is whole or absent: it is built aside and renamed into place.
     """
@@ -132,11 +132,9 @@ def export_fmu(kind: str, scenario, out, *, fmi: str = "2.0", overwrite: bool = 
         if kind != "controller":
             raise ParameterError("export-fmu --binary: the controller only (the drive's "
                                  "plant runs in Python and numba)")
-        if fmi != "2.0":
-            raise ParameterError("export-fmu --binary: FMI 2.0 only (give --fmi 2)")
         from pneumadrive.fmi.binary import export_binary_controller
 
-        return export_binary_controller(scn, out)
+        return export_binary_controller(scn, out, fmi)
     builder = _builder(fmi)
 
     data = scn.to_dict()

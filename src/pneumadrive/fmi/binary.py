@@ -1,9 +1,11 @@
 """The controller FMU with no Python inside: the exported C controller
-(:mod:`pneumadrive.cexport`) behind FMI 2.0's co-simulation C API, compiled at export
-with the system C compiler (``export-fmu controller SCENARIO --binary``).
+(:mod:`pneumadrive.cexport`) behind FMI 2.0's or 3.0's co-simulation C API, compiled at
+export with the system C compiler (``export-fmu controller SCENARIO --binary [--fmi
+3]``).
 
 The FMU holds the binary for this platform and the C sources (``sources/``, listed in
-modelDescription.xml) to build it for another. Its variables are the Python controller
+modelDescription.xml or, FMI 3.0, in sources/buildDescription.xml) to build it for
+another. Its variables are the Python controller
 FMU's, less what needs Python (the scenario's own trajectory): inputs the measurement
 (``y_meas`` ... ``p_N_meas``, named as the drive FMU's outputs) and the reference
 (``y_d``, ``v_d``, ``a_d``, ``j_d``); outputs ``u_P``, ``u_N``, ``ctrl_mode``,
@@ -45,14 +47,19 @@ VARIABLES = (
 MODE_VR = 11
 
 
-def platform_folder() -> str:
-    """FMI 2.0's binaries folder for this machine (linux64, darwin64, win64)."""
+def platform_folder(fmi: str = "2.0") -> str:
+    """The binaries folder for this machine: FMI 2.0's linux64, darwin64, win64; FMI
+    3.0's platform tuple (x86_64-linux, aarch64-darwin, ...)."""
     system, bits = platform.system(), platform.architecture()[0]
     name = {"Linux": "linux", "Darwin": "darwin", "Windows": "win"}.get(system)
-    if name is None or bits != "64bit":
-        raise ParameterError(f"export-fmu --binary: no FMI 2.0 platform name for {system} "
-                             f"{bits}; the FMU's sources/ build anywhere")
-    return f"{name}64"
+    machine = {"amd64": "x86_64", "x86_64": "x86_64", "arm64": "aarch64",
+               "aarch64": "aarch64"}.get(platform.machine().lower())
+    if name is None or bits != "64bit" or machine is None:
+        raise ParameterError(f"export-fmu --binary: no FMI platform name for {system} "
+                             f"{platform.machine()} {bits}; the FMU's sources/ build anywhere")
+    if fmi == "2.0":
+        return f"{name}64"
+    return f"{machine}-{'windows' if name == 'win' else name}"
 
 
 def _core(guid: str, sample_time: float, name: str) -> str:
@@ -413,27 +420,373 @@ FMI_EXPORT fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c,
 """
 
 
-def _model_description(scn, guid: str) -> bytes:
+def _fmi3(guid: str, sample_time: float, name: str) -> str:
+    """The FMI 3.0 co-simulation C API around :func:`_core` (its memory from malloc:
+    FMI 3.0 has no allocation callbacks)."""
+    getters = "\n".join(
+        f"NO_VARIABLES(fmi3Get{t}, fmi3{t}, )\nNO_VARIABLES(fmi3Set{t}, fmi3{t}, const)"
+        for t in ("Float32", "Int8", "UInt8", "Int16", "UInt16", "UInt32", "Int64", "UInt64",
+                  "Boolean", "String"))
+    return _core(guid, sample_time, name) + """
+#include <stdbool.h>
+#include <stdint.h>
+#include <stdlib.h>
+
+typedef void *fmi3Instance;
+typedef void *fmi3InstanceEnvironment;
+typedef void *fmi3FMUState;
+typedef uint32_t fmi3ValueReference;
+typedef float fmi3Float32;
+typedef double fmi3Float64;
+typedef int8_t fmi3Int8;
+typedef uint8_t fmi3UInt8;
+typedef int16_t fmi3Int16;
+typedef uint16_t fmi3UInt16;
+typedef int32_t fmi3Int32;
+typedef uint32_t fmi3UInt32;
+typedef int64_t fmi3Int64;
+typedef uint64_t fmi3UInt64;
+typedef bool fmi3Boolean;
+typedef char fmi3Char;
+typedef const fmi3Char *fmi3String;
+typedef uint8_t fmi3Byte;
+typedef const fmi3Byte *fmi3Binary;
+typedef bool fmi3Clock;
+typedef enum { fmi3OK, fmi3Warning, fmi3Discard, fmi3Error, fmi3Fatal } fmi3Status;
+typedef enum { fmi3IntervalNotYetKnown, fmi3IntervalUnchanged, fmi3IntervalChanged }
+    fmi3IntervalQualifier;
+typedef enum { fmi3Independent, fmi3Constant, fmi3Fixed, fmi3Tunable, fmi3Discrete,
+               fmi3Dependent } fmi3DependencyKind;
+typedef void (*fmi3LogMessageCallback)(fmi3InstanceEnvironment, fmi3Status, fmi3String,
+                                       fmi3String);
+typedef void (*fmi3IntermediateUpdateCallback)(fmi3InstanceEnvironment, fmi3Float64,
+                                               fmi3Boolean, fmi3Boolean, fmi3Boolean,
+                                               fmi3Boolean, fmi3Boolean *, fmi3Float64 *);
+typedef void (*fmi3ClockUpdateCallback)(fmi3InstanceEnvironment);
+typedef void (*fmi3LockPreemptionCallback)(void);
+typedef void (*fmi3UnlockPreemptionCallback)(void);
+
+typedef struct {
+    state s;
+    fmi3LogMessageCallback log;
+    fmi3InstanceEnvironment env;
+    int logging;
+} component;
+
+static void say(component *comp, fmi3Status status, const char *category, const char *text)
+{
+    if (comp->log && (status != fmi3OK || comp->logging))
+        comp->log(comp->env, status, category, text);
+}
+
+static fmi3Status bad_reference(component *comp, fmi3ValueReference vr)
+{
+    char text[96];
+    snprintf(text, sizeof text, "pneumadrive controller: no variable of this type has value "
+             "reference %u", (unsigned)vr);
+    say(comp, fmi3Error, "logStatusError", text);
+    return fmi3Error;
+}
+
+FMI_EXPORT const char *fmi3GetVersion(void) { return "3.0"; }
+
+FMI_EXPORT fmi3Status fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean on, size_t n,
+                                          const fmi3String categories[])
+{
+    (void)n; (void)categories;
+    ((component *)c)->logging = on;
+    return fmi3OK;
+}
+
+FMI_EXPORT fmi3Instance fmi3InstantiateCoSimulation(
+    fmi3String instanceName, fmi3String instantiationToken, fmi3String resourcePath,
+    fmi3Boolean visible, fmi3Boolean loggingOn, fmi3Boolean eventModeUsed,
+    fmi3Boolean earlyReturnAllowed, const fmi3ValueReference requiredIntermediateVariables[],
+    size_t nRequiredIntermediateVariables, fmi3InstanceEnvironment instanceEnvironment,
+    fmi3LogMessageCallback logMessage, fmi3IntermediateUpdateCallback intermediateUpdate)
+{
+    component *comp;
+    (void)instanceName; (void)resourcePath; (void)visible; (void)earlyReturnAllowed;
+    (void)requiredIntermediateVariables; (void)nRequiredIntermediateVariables;
+    (void)intermediateUpdate;
+    if (!instantiationToken || strcmp(instantiationToken, GUID) != 0 || eventModeUsed) {
+        if (logMessage)
+            logMessage(instanceEnvironment, fmi3Error, "logStatusError", eventModeUsed
+                       ? "pneumadrive controller: no event mode"
+                       : "pneumadrive controller: the instantiation token is not this FMU's");
+        return NULL;
+    }
+    comp = (component *)calloc(1, sizeof(component));
+    if (!comp) return NULL;
+    comp->log = logMessage;
+    comp->env = instanceEnvironment;
+    comp->logging = loggingOn;
+    fresh(&comp->s);
+    return comp;
+}
+
+FMI_EXPORT fmi3Instance fmi3InstantiateModelExchange(
+    fmi3String instanceName, fmi3String instantiationToken, fmi3String resourcePath,
+    fmi3Boolean visible, fmi3Boolean loggingOn, fmi3InstanceEnvironment instanceEnvironment,
+    fmi3LogMessageCallback logMessage)
+{
+    (void)instanceName; (void)instantiationToken; (void)resourcePath; (void)visible;
+    (void)loggingOn;
+    if (logMessage)
+        logMessage(instanceEnvironment, fmi3Error, "logStatusError",
+                   "pneumadrive controller: a co-simulation FMU only");
+    return NULL;
+}
+
+FMI_EXPORT fmi3Instance fmi3InstantiateScheduledExecution(
+    fmi3String instanceName, fmi3String instantiationToken, fmi3String resourcePath,
+    fmi3Boolean visible, fmi3Boolean loggingOn, fmi3InstanceEnvironment instanceEnvironment,
+    fmi3LogMessageCallback logMessage, fmi3ClockUpdateCallback clockUpdate,
+    fmi3LockPreemptionCallback lockPreemption, fmi3UnlockPreemptionCallback unlockPreemption)
+{
+    (void)instanceName; (void)instantiationToken; (void)resourcePath; (void)visible;
+    (void)loggingOn; (void)clockUpdate; (void)lockPreemption; (void)unlockPreemption;
+    if (logMessage)
+        logMessage(instanceEnvironment, fmi3Error, "logStatusError",
+                   "pneumadrive controller: a co-simulation FMU only");
+    return NULL;
+}
+
+FMI_EXPORT void fmi3FreeInstance(fmi3Instance c) { free(c); }
+
+FMI_EXPORT fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean toleranceDefined,
+    fmi3Float64 tolerance, fmi3Float64 startTime, fmi3Boolean stopTimeDefined,
+    fmi3Float64 stopTime)
+{
+    (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
+    ((component *)c)->s.t0 = startTime;
+    return fmi3OK;
+}
+
+FMI_EXPORT fmi3Status fmi3ExitInitializationMode(fmi3Instance c) { (void)c; return fmi3OK; }
+FMI_EXPORT fmi3Status fmi3EnterStepMode(fmi3Instance c) { (void)c; return fmi3OK; }
+FMI_EXPORT fmi3Status fmi3Terminate(fmi3Instance c) { (void)c; return fmi3OK; }
+
+FMI_EXPORT fmi3Status fmi3Reset(fmi3Instance c)
+{
+    component *comp = (component *)c;
+    double t0 = comp->s.t0;
+    fresh(&comp->s);
+    comp->s.t0 = t0;
+    return fmi3OK;
+}
+
+FMI_EXPORT fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[],
+                                     size_t nvr, fmi3Float64 values[], size_t nValues)
+{
+    component *comp = (component *)c;
+    size_t i;
+    if (nValues < nvr) return fmi3Error;
+    for (i = 0; i < nvr; i++)
+        if (get_real(&comp->s, vr[i], &values[i])) return bad_reference(comp, vr[i]);
+    return fmi3OK;
+}
+
+FMI_EXPORT fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[],
+                                     size_t nvr, const fmi3Float64 values[], size_t nValues)
+{
+    component *comp = (component *)c;
+    size_t i;
+    if (nValues < nvr) return fmi3Error;
+    for (i = 0; i < nvr; i++)
+        if (set_real(&comp->s, vr[i], values[i])) return bad_reference(comp, vr[i]);
+    return fmi3OK;
+}
+
+FMI_EXPORT fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
+                                   fmi3Int32 values[], size_t nValues)
+{
+    component *comp = (component *)c;
+    size_t i;
+    if (nValues < nvr) return fmi3Error;
+    for (i = 0; i < nvr; i++) {
+        if (vr[i] != MODE_VR) return bad_reference(comp, vr[i]);
+        values[i] = (fmi3Int32)comp->s.out.mode;
+    }
+    return fmi3OK;
+}
+
+#define NO_VARIABLES(fn, type, qualifier) \
+FMI_EXPORT fmi3Status fn(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, \
+                         qualifier type values[], size_t nValues) \
+{ (void)values; (void)nValues; return nvr ? bad_reference((component *)c, vr[0]) : fmi3OK; }
+NO_VARIABLES(fmi3SetInt32, fmi3Int32, const)
+""" + getters + """
+
+FMI_EXPORT fmi3Status fmi3GetBinary(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
+                                    size_t valueSizes[], fmi3Binary values[], size_t nValues)
+{ (void)valueSizes; (void)values; (void)nValues;
+  return nvr ? bad_reference((component *)c, vr[0]) : fmi3OK; }
+FMI_EXPORT fmi3Status fmi3SetBinary(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
+                                    const size_t valueSizes[], const fmi3Binary values[],
+                                    size_t nValues)
+{ (void)valueSizes; (void)values; (void)nValues;
+  return nvr ? bad_reference((component *)c, vr[0]) : fmi3OK; }
+FMI_EXPORT fmi3Status fmi3GetClock(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
+                                   fmi3Clock values[])
+{ (void)values; return nvr ? bad_reference((component *)c, vr[0]) : fmi3OK; }
+FMI_EXPORT fmi3Status fmi3SetClock(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
+                                   const fmi3Clock values[])
+{ (void)values; return nvr ? bad_reference((component *)c, vr[0]) : fmi3OK; }
+
+FMI_EXPORT fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h,
+                                 fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+                                 fmi3Boolean *eventHandlingNeeded,
+                                 fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn,
+                                 fmi3Float64 *lastSuccessfulTime)
+{
+    component *comp = (component *)c;
+    char why[320];
+    (void)noSetFMUStatePriorToCurrentPoint;
+    if (eventHandlingNeeded) *eventHandlingNeeded = false;
+    if (terminateSimulation) *terminateSimulation = false;
+    if (earlyReturn) *earlyReturn = false;
+    if (sample(&comp->s, t, h, why, sizeof why)) {
+        say(comp, fmi3Error, "logStatusError", why);
+        if (lastSuccessfulTime) *lastSuccessfulTime = t;
+        return fmi3Error;
+    }
+    if (lastSuccessfulTime) *lastSuccessfulTime = t + h;
+    return fmi3OK;
+}
+
+FMI_EXPORT fmi3Status fmi3GetFMUState(fmi3Instance c, fmi3FMUState *FMUState)
+{
+    state *copy = *FMUState ? (state *)*FMUState : (state *)malloc(sizeof(state));
+    if (!copy) return fmi3Error;
+    *copy = ((component *)c)->s;
+    *FMUState = copy;
+    return fmi3OK;
+}
+FMI_EXPORT fmi3Status fmi3SetFMUState(fmi3Instance c, fmi3FMUState FMUState)
+{
+    if (!FMUState) return fmi3Error;
+    ((component *)c)->s = *(state *)FMUState;
+    return fmi3OK;
+}
+FMI_EXPORT fmi3Status fmi3FreeFMUState(fmi3Instance c, fmi3FMUState *FMUState)
+{
+    (void)c;
+    if (FMUState && *FMUState) { free(*FMUState); *FMUState = NULL; }
+    return fmi3OK;
+}
+FMI_EXPORT fmi3Status fmi3SerializedFMUStateSize(fmi3Instance c, fmi3FMUState FMUState,
+                                                 size_t *size)
+{ (void)c; (void)FMUState; *size = sizeof(state); return fmi3OK; }
+FMI_EXPORT fmi3Status fmi3SerializeFMUState(fmi3Instance c, fmi3FMUState FMUState,
+                                            fmi3Byte serializedState[], size_t size)
+{
+    (void)c;
+    if (size < sizeof(state) || !FMUState) return fmi3Error;
+    memcpy(serializedState, FMUState, sizeof(state));
+    return fmi3OK;
+}
+FMI_EXPORT fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte serializedState[],
+                                              size_t size, fmi3FMUState *FMUState)
+{
+    state *copy;
+    (void)c;
+    if (size != sizeof(state)) return fmi3Error;
+    copy = (state *)malloc(sizeof(state));
+    if (!copy) return fmi3Error;
+    memcpy(copy, serializedState, sizeof(state));
+    *FMUState = copy;
+    return fmi3OK;
+}
+
+/* what a co-simulation FMU without events, clocks or derivatives refuses */
+#define REFUSED(fn, args) \
+FMI_EXPORT fmi3Status fn args { return fmi3Error; }
+REFUSED(fmi3EnterEventMode, (fmi3Instance c))
+REFUSED(fmi3EnterConfigurationMode, (fmi3Instance c))
+REFUSED(fmi3ExitConfigurationMode, (fmi3Instance c))
+REFUSED(fmi3EnterContinuousTimeMode, (fmi3Instance c))
+REFUSED(fmi3EvaluateDiscreteStates, (fmi3Instance c))
+REFUSED(fmi3UpdateDiscreteStates, (fmi3Instance c, fmi3Boolean *a, fmi3Boolean *b,
+                                   fmi3Boolean *d, fmi3Boolean *e, fmi3Boolean *f,
+                                   fmi3Float64 *g))
+REFUSED(fmi3GetNumberOfVariableDependencies, (fmi3Instance c, fmi3ValueReference vr,
+                                              size_t *n))
+REFUSED(fmi3GetVariableDependencies, (fmi3Instance c, fmi3ValueReference vr,
+                                      size_t e[], fmi3ValueReference i[], size_t j[],
+                                      fmi3DependencyKind k[], size_t n))
+REFUSED(fmi3GetDirectionalDerivative, (fmi3Instance c, const fmi3ValueReference u[], size_t nu,
+                                       const fmi3ValueReference k[], size_t nk,
+                                       const fmi3Float64 s[], size_t ns, fmi3Float64 d[],
+                                       size_t nd))
+REFUSED(fmi3GetAdjointDerivative, (fmi3Instance c, const fmi3ValueReference u[], size_t nu,
+                                   const fmi3ValueReference k[], size_t nk,
+                                   const fmi3Float64 s[], size_t ns, fmi3Float64 d[],
+                                   size_t nd))
+REFUSED(fmi3GetOutputDerivatives, (fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
+                                   const fmi3Int32 order[], fmi3Float64 values[],
+                                   size_t nValues))
+REFUSED(fmi3GetIntervalDecimal, (fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
+                                 fmi3Float64 i[], fmi3IntervalQualifier q[]))
+REFUSED(fmi3GetIntervalFraction, (fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
+                                  fmi3UInt64 a[], fmi3UInt64 b[], fmi3IntervalQualifier q[]))
+REFUSED(fmi3GetShiftDecimal, (fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
+                              fmi3Float64 s[]))
+REFUSED(fmi3GetShiftFraction, (fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
+                               fmi3UInt64 a[], fmi3UInt64 b[]))
+REFUSED(fmi3SetIntervalDecimal, (fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
+                                 const fmi3Float64 i[]))
+REFUSED(fmi3SetIntervalFraction, (fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
+                                  const fmi3UInt64 a[], const fmi3UInt64 b[]))
+REFUSED(fmi3SetShiftDecimal, (fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
+                              const fmi3Float64 s[]))
+REFUSED(fmi3SetShiftFraction, (fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
+                               const fmi3UInt64 a[], const fmi3UInt64 b[]))
+REFUSED(fmi3CompletedIntegratorStep, (fmi3Instance c, fmi3Boolean a, fmi3Boolean *b,
+                                      fmi3Boolean *d))
+REFUSED(fmi3SetTime, (fmi3Instance c, fmi3Float64 t))
+REFUSED(fmi3SetContinuousStates, (fmi3Instance c, const fmi3Float64 x[], size_t n))
+REFUSED(fmi3GetContinuousStateDerivatives, (fmi3Instance c, fmi3Float64 d[], size_t n))
+REFUSED(fmi3GetEventIndicators, (fmi3Instance c, fmi3Float64 e[], size_t n))
+REFUSED(fmi3GetContinuousStates, (fmi3Instance c, fmi3Float64 x[], size_t n))
+REFUSED(fmi3GetNominalsOfContinuousStates, (fmi3Instance c, fmi3Float64 x[], size_t n))
+REFUSED(fmi3GetNumberOfEventIndicators, (fmi3Instance c, size_t *n))
+REFUSED(fmi3GetNumberOfContinuousStates, (fmi3Instance c, size_t *n))
+REFUSED(fmi3ActivateModelPartition, (fmi3Instance c, fmi3ValueReference vr, fmi3Float64 t))
+"""
+
+
+def _model_description(scn, guid: str, fmi: str = "2.0") -> bytes:
     from pneumadrive._version import __version__
     from pneumadrive.cexport import SOURCE
     from pneumadrive.fmi.variables import base_units
 
+    v3 = fmi == "3.0"
     root = ET.Element("fmiModelDescription", {
-        "fmiVersion": "2.0", "modelName": "PneumadriveController", "guid": guid,
+        "fmiVersion": fmi, "modelName": "PneumadriveController",
+        ("instantiationToken" if v3 else "guid"): guid,
         "description": f"pneumadrive controller of scenario {scn.name!r} (Ts = "
                        f"{scn.sample_time:g} s), compiled C: no Python inside",
         "author": "pneumadrive", "version": __version__,
         "generationTool": f"pneumadrive {__version__}",
-        "variableNamingConvention": "structured", "numberOfEventIndicators": "0"})
-    cs = ET.SubElement(root, "CoSimulation", {
-        "modelIdentifier": MODEL_IDENTIFIER, "needsExecutionTool": "false",
-        "canHandleVariableCommunicationStepSize": "false", "canInterpolateInputs": "false",
-        "canBeInstantiatedOnlyOncePerProcess": "false",
-        "canNotUseMemoryManagementFunctions": "false", "canGetAndSetFMUstate": "true",
-        "canSerializeFMUstate": "true", "providesDirectionalDerivative": "false"})
-    files = ET.SubElement(cs, "SourceFiles")
-    for name in ("fmi2_controller.c", SOURCE):
-        ET.SubElement(files, "File", {"name": name})
+        "variableNamingConvention": "structured",
+        **({} if v3 else {"numberOfEventIndicators": "0"})})
+    common = {"modelIdentifier": MODEL_IDENTIFIER,
+              "canHandleVariableCommunicationStepSize": "false",
+              "canBeInstantiatedOnlyOncePerProcess": "false"}
+    if v3:
+        ET.SubElement(root, "CoSimulation", {
+            **common, "canGetAndSetFMUState": "true", "canSerializeFMUState": "true",
+            "fixedInternalStepSize": repr(float(scn.sample_time)),
+            "hasEventMode": "false", "providesIntermediateUpdate": "false"})
+    else:
+        cs = ET.SubElement(root, "CoSimulation", {
+            **common, "needsExecutionTool": "false", "canInterpolateInputs": "false",
+            "canNotUseMemoryManagementFunctions": "false", "canGetAndSetFMUstate": "true",
+            "canSerializeFMUstate": "true", "providesDirectionalDerivative": "false"})
+        files = ET.SubElement(cs, "SourceFiles")
+        for name in ("fmi2_controller.c", SOURCE):
+            ET.SubElement(files, "File", {"name": name})
     units = ET.SubElement(root, "UnitDefinitions")
     for unit in sorted({u for _, _, u, _ in VARIABLES if u != "1"}):
         el = ET.SubElement(units, "Unit", {"name": unit})
@@ -445,47 +798,73 @@ def _model_description(scn, guid: str) -> bytes:
         "startTime": "0.0", "stopTime": repr(float(scn.trajectory.end)),
         "stepSize": repr(float(scn.sample_time))})
     mv = ET.SubElement(root, "ModelVariables")
+    if v3:
+        ET.SubElement(mv, "Float64", {"name": "time", "valueReference": str(len(VARIABLES)),
+                                      "causality": "independent", "variability": "continuous",
+                                      "description": "simulation time"})
     for vr, (name, causality, unit, doc) in enumerate(VARIABLES):
-        sv = ET.SubElement(mv, "ScalarVariable", {
-            "name": name, "valueReference": str(vr), "description": doc,
-            "causality": causality,
-            "variability": "discrete" if vr == MODE_VR else "continuous"})
-        attrs = {"start": "0"} if causality == "input" else {}
-        if vr == MODE_VR:
-            ET.SubElement(sv, "Integer", attrs)
+        attrs = {"name": name, "valueReference": str(vr), "description": doc,
+                 "causality": causality,
+                 "variability": "discrete" if vr == MODE_VR else "continuous"}
+        start = {"start": "0"} if causality == "input" else {}
+        unit_attr = {"unit": unit} if unit != "1" and vr != MODE_VR else {}
+        if v3:
+            ET.SubElement(mv, "Int32" if vr == MODE_VR else "Float64",
+                          {**attrs, **start, **unit_attr})
         else:
-            ET.SubElement(sv, "Real", {**attrs, **({"unit": unit} if unit != "1" else {})})
+            sv = ET.SubElement(mv, "ScalarVariable", attrs)
+            ET.SubElement(sv, "Integer" if vr == MODE_VR else "Real", {**start, **unit_attr})
     ms = ET.SubElement(root, "ModelStructure")
-    outs = [i for i, v in enumerate(VARIABLES, 1) if v[1] == "output"]
-    for tag in ("Outputs", "InitialUnknowns"):
-        el = ET.SubElement(ms, tag)
-        for i in outs:
-            ET.SubElement(el, "Unknown", {"index": str(i)})
+    outs = [i for i, v in enumerate(VARIABLES) if v[1] == "output"]
+    if v3:
+        for tag in ("Output", "InitialUnknown"):
+            for vr in outs:
+                ET.SubElement(ms, tag, {"valueReference": str(vr)})
+    else:
+        for tag in ("Outputs", "InitialUnknowns"):
+            el = ET.SubElement(ms, tag)
+            for vr in outs:
+                ET.SubElement(el, "Unknown", {"index": str(vr + 1)})
     ET.indent(root)
     return ET.tostring(root, encoding="utf-8", xml_declaration=True)
 
 
-def export_binary_controller(scn, out: Path) -> Path:
-    """Write the binary controller FMU (FMI 2.0) of ``scn`` to ``out`` (checked by the
-    caller); compiled with the system compiler, whole or absent."""
+def _build_description() -> bytes:
+    """FMI 3.0's sources/buildDescription.xml."""
+    from pneumadrive.cexport import SOURCE
+
+    root = ET.Element("fmiBuildDescription", {"fmiVersion": "3.0"})
+    conf = ET.SubElement(root, "BuildConfiguration", {"modelIdentifier": MODEL_IDENTIFIER})
+    files = ET.SubElement(conf, "SourceFileSet", {"language": "C99"})
+    for name in ("fmi3_controller.c", SOURCE):
+        ET.SubElement(files, "SourceFile", {"name": name})
+    ET.SubElement(conf, "Library", {"name": "m"})
+    ET.indent(root)
+    return ET.tostring(root, encoding="utf-8", xml_declaration=True)
+
+
+def export_binary_controller(scn, out: Path, fmi: str = "2.0") -> Path:
+    """Write the binary controller FMU (FMI 2.0 or 3.0) of ``scn`` to ``out`` (checked by
+    the caller); compiled with the system compiler, whole or absent."""
     from pneumadrive.cexport import CFLAGS, HEADER, SOURCE, compiler, generate
     from pneumadrive.io.outfolder import write_atomic
 
     files = generate(scn)
     guid = str(uuid.uuid4())
-    folder = platform_folder()
-    suffix = {"linux64": ".so", "darwin64": ".dylib", "win64": ".dll"}[folder]
+    folder = platform_folder(fmi)
+    suffix = {"Windows": ".dll", "Darwin": ".dylib"}.get(platform.system(), ".so")
+    wrapper = "fmi2_controller.c" if fmi == "2.0" else "fmi3_controller.c"
     cc = compiler()
     with tempfile.TemporaryDirectory(prefix="pneumadrive-cfmu-") as tmp:
         tmp = Path(tmp)
         for name, text in files.items():
             (tmp / name).write_text(text, encoding="utf-8")
-        (tmp / "fmi2_controller.c").write_text(_fmi2(guid, scn.sample_time, scn.name),
-                                               encoding="utf-8")
+        make = _fmi2 if fmi == "2.0" else _fmi3
+        (tmp / wrapper).write_text(make(guid, scn.sample_time, scn.name), encoding="utf-8")
         lib = tmp / f"{MODEL_IDENTIFIER}{suffix}"
         done = subprocess.run([cc, *CFLAGS, "-shared", "-fPIC", "-fvisibility=hidden",
-                               "-o", str(lib), str(tmp / "fmi2_controller.c"),
-                               str(tmp / SOURCE), "-lm"], capture_output=True, text=True)
+                               "-o", str(lib), str(tmp / wrapper), str(tmp / SOURCE), "-lm"],
+                              capture_output=True, text=True)
         if done.returncode:
             first = done.stderr.strip().splitlines()[:1]
             raise ParameterError(f"export-fmu --binary: {cc} could not build the FMU: "
@@ -493,10 +872,12 @@ def export_binary_controller(scn, out: Path) -> Path:
 
         def write(path):
             with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
-                z.writestr("modelDescription.xml", _model_description(scn, guid))
+                z.writestr("modelDescription.xml", _model_description(scn, guid, fmi))
                 z.write(lib, f"binaries/{folder}/{lib.name}")
-                for name in (HEADER, SOURCE, "fmi2_controller.c"):
+                for name in (HEADER, SOURCE, wrapper):
                     z.write(tmp / name, f"sources/{name}")
+                if fmi == "3.0":
+                    z.writestr("sources/buildDescription.xml", _build_description())
                 z.write(tmp / "README.md", "documentation/README.md")
 
         write_atomic(out, write)
