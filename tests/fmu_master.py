@@ -7,6 +7,7 @@ their own, as they would in Simulink or OpenModelica).
     python fmu_master.py openloop DRIVE.fmu DURATION OUT.npz [NAME=VALUE ...]
     python fmu_master.py twice DRIVE.fmu CONTROLLER.fmu DURATION OUT.npy
     python fmu_master.py closed LOOP.fmu DURATION OUT.npy
+    python fmu_master.py sidebyside LOOP.fmu DURATION OUT.npy
     python fmu_master.py missing FMU.fmu
     python fmu_master.py zeros CONTROLLER.fmu
     python fmu_master.py badstep DRIVE.fmu
@@ -175,6 +176,23 @@ def closed(loop_path, duration, out, times="1"):
     np.save(out, np.stack(runs) if len(runs) > 1 else runs[0])
 
 
+def sidebyside(loop_path, duration, out):
+    """Two instances of the closed-loop FMU, stepped in turn: both runs, stacked."""
+    n = int(round(float(duration) / TS))
+    vr = {v.name: v.valueReference for v in read_model_description(loop_path).modelVariables}
+    fmus = [_load(loop_path, f"loop-{i}")[0] for i in range(2)]
+    for fmu in fmus:
+        _start(fmu, float(duration))
+        fmu.exitInitializationMode()
+    rows = np.empty((2, n + 1, 3))
+    for k in range(n + 1):
+        for i, fmu in enumerate(fmus):
+            rows[i, k] = fmu.getReal([vr["y"], vr["p_N"], vr["u_P"]])
+            if k < n:
+                fmu.doStep(k * TS, TS)
+    np.save(out, rows)
+
+
 def missing(fmu_path):
     """Instantiate the FMU in a Python that cannot import pneumadrive (debug logging off,
     as fmpy's default)."""
@@ -224,6 +242,8 @@ if __name__ == "__main__":
         twice(*rest)
     elif cmd == "closed":
         closed(*rest)
+    elif cmd == "sidebyside":
+        sidebyside(*rest)
     elif cmd == "missing":
         missing(*rest)
     elif cmd == "zeros":

@@ -212,7 +212,8 @@ def test_the_binary_controller_with_the_drive_fmu_is_run_scenario(binary, fmus, 
 @pytest.mark.subprocess
 def test_the_fmi3_fmus_and_the_closed_loop_fmu_instantiate_again(fmus3, closed_loop, tmp_path):
     """The other Python FMUs: the FMI 3.0 pair run, freed, run again and two side by side;
-    the closed-loop FMU simulated twice in one process."""
+    the closed-loop FMU simulated twice in one process, then two instances side by side,
+    all equal to run_scenario's run."""
     out = tmp_path / "twice3.npy"
     _master("twice", fmus3[0], fmus3[1], 1.0, out)
     runs = np.load(out)
@@ -223,6 +224,13 @@ def test_the_fmi3_fmus_and_the_closed_loop_fmu_instantiate_again(fmus3, closed_l
     runs = np.load(tmp_path / "closed2.npy")
     assert runs.shape[0] == 2 and runs.shape[1] == 1001
     np.testing.assert_array_equal(runs[1], runs[0])
+    _master("sidebyside", closed_loop, 1.0, tmp_path / "side.npy")
+    side = np.load(tmp_path / "side.npy")
+    r = pn.run_scenario("paper-fig10").result
+    for run in side:
+        np.testing.assert_array_equal(run[:, 0], r["y"][:1001])
+        np.testing.assert_array_equal(run[:, 2], r["u_P"][:1001])
+        np.testing.assert_array_equal(run[:, 0], runs[0][:, 1])
 
 
 @pytest.mark.subprocess
