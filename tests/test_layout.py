@@ -10,7 +10,7 @@ from numba.core.errors import TypingError
 import pneumadrive as pn
 from pneumadrive import plugins
 from pneumadrive.control.base import MODEL, SUPERVISOR_MEMORY, pack_model, supervisor_record
-from pneumadrive.control.laws import POSITION_LAWS
+from pneumadrive.control.laws import position_laws
 from pneumadrive.layout import Record, Slot
 from pneumadrive.engine.loop.build import plant_module
 from pneumadrive.engine.loop.signals import CONTROL_SIGNALS, SIGNALS
@@ -55,7 +55,7 @@ def test_the_plant_record_is_filled_slot_by_slot_from_the_bench(bench):
 
 def test_each_law_record_is_its_gains_dataclass(bench):
     model, _ = pn.identify(bench)
-    for name, cls in POSITION_LAWS.items():
+    for name, cls in position_laws().items():
         gains_cls = cls.plugin.extra["gains"]
         fields = [f.name for f in dataclasses.fields(gains_cls) if "unit" in f.metadata]
         slots = [s.name for s in cls.plugin.slots]

@@ -10,6 +10,7 @@ import pytest
 import numpy as np
 
 import pneumadrive as pn
+from pneumadrive import plugins as pn_plugins
 
 LAW = '''
 """A proportional position law with velocity feedforward: u = -k e_y + k_fv v_d."""
@@ -58,3 +59,4 @@ def test_a_law_in_one_file_runs_compiled_and_supervised(tmp_path, bench, monkeyp
         assert np.any(held["ctrl_mode"] == 1)  # it switched to pressure regulation
     finally:
         sys.modules.pop("my_p_law", None)
+        pn_plugins.unregister("law", "my-p")

@@ -25,7 +25,11 @@ to fill them. :func:`pneumadrive.engine.loop.build.loop_module` writes one modul
 combination of plug-ins, which imports each plug-in's kernels under its role's names,
 so that no kernel branches on a law code; numba caches it on disk.
 
-Adding a plug-in is one module plus one :func:`register` call at its end.
+Adding a plug-in is one module plus one :func:`register` call at its end. A plug-in
+outside the package is found by its module's import: a distribution declares it in the
+entry-point group ``pneumadrive.plugins`` (each entry point a module to import; loaded
+the first time the registry is read), or a scenario lists it (``plugins = ["my_law",
+"laws/my_law.py"]``, :func:`load_plugins`).
 """
 
 from __future__ import annotations
@@ -83,12 +87,18 @@ _REGISTRY: dict[str, dict[str, PlugIn]] = {role: {} for role in ROLES}
 
 
 def register(plugin: PlugIn) -> PlugIn:
-    """Make a plug-in available by (role, name); a name is registered once."""
+    """Make a plug-in available by (role, name); a name is registered once (the same
+    plug-in again, as a module imported twice does, is no second registration)."""
     known = _REGISTRY[plugin.role]
     if plugin.name in known and known[plugin.name] != plugin:
         raise ValueError(f"{plugin.role} {plugin.name!r}: registered twice")
     known[plugin.name] = plugin
     return plugin
+
+
+def unregister(role: str, name: str) -> None:
+    """Forget a plug-in (a test's own, say); built-ins come back on the next read."""
+    _REGISTRY[role].pop(name, None)
 
 
 # the modules whose import registers the built-in plug-ins
@@ -97,9 +107,76 @@ _BUILTIN = ("pneumadrive.plant.friction", "pneumadrive.plant.flow", "pneumadrive
             "pneumadrive.control.laws", "pneumadrive.control.supervisors")
 
 
+#: the entry-point group of plug-ins outside the package
+ENTRY_POINTS = "pneumadrive.plugins"
+_entry_points_loaded = False
+
+
 def _load_builtins() -> None:
+    global _entry_points_loaded
     for name in _BUILTIN:
         import_module(name)
+    if not _entry_points_loaded:
+        _entry_points_loaded = True
+        _load_entry_points()
+
+
+def _load_entry_points() -> None:
+    """Import every module of the ``pneumadrive.plugins`` entry points: a broken one is a
+    warning naming it, not a failure of every other run."""
+    import warnings
+    from importlib.metadata import entry_points
+
+    for ep in entry_points(group=ENTRY_POINTS):
+        try:
+            ep.load()
+        except Exception as exc:  # a third party's module: say which, go on
+            dist = getattr(ep, "dist", None)
+            warnings.warn(f"pneumadrive: the plug-in entry point {ep.name!r} = {ep.value!r}"
+                          f"{f' of {dist.name}' if dist is not None else ''} did not load: "
+                          f"{type(exc).__name__}: {exc}", stacklevel=3)
+
+
+def load_plugins(names, base=None) -> tuple[str, ...]:
+    """Import the plug-in modules a scenario lists (``plugins = [...]``): a module name,
+    or a ``.py`` file (relative to ``base``, the scenario file's folder). Returns the
+    names as given; a module that fails to import is a one-line error naming it."""
+    import importlib.util
+    import sys
+    from pathlib import Path
+
+    if isinstance(names, str) or not isinstance(names, (list, tuple)):
+        raise ParameterError(f"plugins = {names!r}: expected a list of module names or "
+                             ".py files")
+    for name in names:
+        if not isinstance(name, str) or not name:
+            raise ParameterError(f"plugins: {name!r}: expected a module name or a .py file")
+        try:
+            if name.endswith(".py"):
+                path = Path(name)
+                if not path.is_absolute() and base is not None:
+                    path = Path(base) / path
+                path = path.resolve()
+                if not path.is_file():
+                    raise ParameterError(f"plugins: {name!r}: no such file ({path})")
+                module = f"pneumadrive_plugin_{path.stem}"
+                if getattr(sys.modules.get(module), "__file__", None) != str(path):
+                    spec = importlib.util.spec_from_file_location(module, path)
+                    mod = importlib.util.module_from_spec(spec)
+                    sys.modules[module] = mod
+                    try:
+                        spec.loader.exec_module(mod)
+                    except BaseException:
+                        sys.modules.pop(module, None)
+                        raise
+            else:
+                import_module(name)
+        except ParameterError:
+            raise
+        except Exception as exc:
+            raise ParameterError(f"plugins: {name!r} did not import: "
+                                 f"{type(exc).__name__}: {exc}") from None
+    return tuple(names)
 
 
 def get(role: str, name: str, *, field_name: str | None = None) -> PlugIn:

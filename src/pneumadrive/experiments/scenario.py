@@ -24,7 +24,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, ClassVar
 
-from pneumadrive.control.laws import POSITION_LAWS, LawGains, PositionGains
+from pneumadrive.control.laws import LawGains, PositionGains, position_laws
 from pneumadrive.control.model import ControlModel, IdentificationGrid, identify
 from pneumadrive.control.supervisors import (RobustParams, RobustSwitching, SettleSwitching,
                                   SwitchingParams, SwitchingSupervisor)
@@ -46,7 +46,8 @@ _SUPERVISED = {"switching": SwitchingSupervisor, "robust": RobustSwitching,
 _NAME = re.compile(r"[A-Za-z0-9._-]{1,100}")
 CHAINS = ("bench", "ideal")
 _TOP = ("name", "title", "description", "bench", "controller", "trajectory", "simulation",
-        "identification", "metrics", "initial", "paper", "sensors", "faults", "guard")
+        "identification", "metrics", "initial", "paper", "sensors", "faults", "guard",
+        "plugins")
 
 
 def builtin_scenarios() -> list[str]:
@@ -63,7 +64,7 @@ def _gain_fields(gains_cls: type[LawGains]) -> list[str]:
 
 def _law_keys(name: str) -> dict[str, str]:
     """A law's keys in a scenario file -> its gains' field names."""
-    gains = POSITION_LAWS[name].plugin.extra["gains"]
+    gains = position_laws()[name].plugin.extra["gains"]
     names = _gain_fields(gains)
     keys = {k: v for k, v in gains.aliases.items() if v in names}
     keys.update({n: n for n in names if n not in keys.values()})
@@ -89,10 +90,11 @@ class ControllerSpec:
     def __post_init__(self) -> None:
         if self.law not in LAWS:
             raise ParameterError(f"controller.law = {self.law!r}: must be one of {LAWS}")
-        if self.position_law not in POSITION_LAWS:
+        laws = position_laws()
+        if self.position_law not in laws:
             raise ParameterError(f"controller.position_law = {self.position_law!r}: must be "
-                                 f"one of {tuple(POSITION_LAWS)}")
-        gains_cls = POSITION_LAWS[self.position_law].plugin.extra["gains"]
+                                 f"one of {tuple(laws)}")
+        gains_cls = laws[self.position_law].plugin.extra["gains"]
         if not isinstance(self.gains, gains_cls):
             raise ParameterError(f"controller gains: expected {gains_cls.__name__} for "
                                  f"position_law = {self.position_law!r}")
@@ -115,16 +117,18 @@ class ControllerSpec:
         if law not in LAWS:
             raise ParameterError(f"controller.law = {law!r}: must be one of {LAWS}")
         name = table.get("position_law", "linearising")
-        if name not in POSITION_LAWS:
+        laws = position_laws()
+        if name not in laws:
             raise ParameterError(f"controller.position_law = {name!r}: must be one of "
-                                 f"{tuple(POSITION_LAWS)}")
+                                 f"{tuple(laws)} (a law of your own: register it, and list "
+                                 "its module in plugins = [...] or an entry point)")
         keys = _law_keys(name)
         allowed = {"law", "position_law"} | set(keys)
         if name == "linearising":
             allowed.add("poles")
         if law in _SUPERVISED:
             allowed |= set(_KEYS[law])
-        every = {"poles"} | set(_SWITCHING_KEYS) | {k for n in POSITION_LAWS for k in _law_keys(n)}
+        every = {"poles"} | set(_SWITCHING_KEYS) | {k for n in laws for k in _law_keys(n)}
         for key in sorted(table):
             if key in allowed:
                 continue
@@ -133,7 +137,7 @@ class ControllerSpec:
                                      f"{name!r} with law = {law!r}")
             raise ParameterError(f"controller.{key}: unknown key; allowed: "
                                  f"{', '.join(sorted(allowed))}")
-        gains_cls = POSITION_LAWS[name].plugin.extra["gains"]
+        gains_cls = laws[name].plugin.extra["gains"]
         if "poles" in table:
             if any(k in table for k in ("k_y", "k_v", "k_a")):
                 raise ParameterError("controller: give either poles or k_y, k_v, k_a, not both")
@@ -175,7 +179,7 @@ class ControllerSpec:
 
     def build(self, bench: Bench, model: ControlModel, sample_time: float):
         """The controller on the identified model."""
-        position = POSITION_LAWS[self.position_law](bench, model, self.gains,
+        position = position_laws()[self.position_law](bench, model, self.gains,
                                                     sample_time=sample_time)
         if self.law == "position":
             return position
@@ -294,6 +298,9 @@ class Scenario:
     description: str = ""
     faults: tuple[Fault, ...] = ()
     guard: Guard = field(default_factory=Guard)
+    #: plug-in modules imported before the controller is read (module names, or .py
+    #: files with absolute paths): :func:`pneumadrive.plugins.load_plugins`
+    plugins: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         # the name becomes a folder under --out: a plain name, never a path
@@ -383,6 +390,8 @@ class Scenario:
         out = {"name": self.name, "title": self.title}
         if self.description:
             out["description"] = self.description
+        if self.plugins:
+            out["plugins"] = list(self.plugins)
         out.update({
             "bench": self.bench.to_dict(),
             "controller": self.controller.to_dict(),
@@ -522,6 +531,7 @@ def _parse(data: dict, *, base: Path | None, bench: Bench | None = None) -> Scen
         if key not in ("sample_time", "substeps"):
             raise ParameterError(f"simulation.{key}: unknown key; allowed: sample_time, substeps")
     name = str(data.get("name", "scenario"))
+    plugins = _plugins(data.get("plugins", []), base)  # before the controller names them
     return Scenario(
         name=name,
         title=str(data.get("title", name)),
@@ -540,7 +550,24 @@ def _parse(data: dict, *, base: Path | None, bench: Bench | None = None) -> Scen
         sensors=_sensors(data.get("sensors", {"chain": "ideal"})),
         faults=parse_faults(data.get("faults")),
         guard=Guard.from_dict(_table(data, "guard")),
+        plugins=plugins,
     )
+
+
+def _plugins(names, base) -> tuple[str, ...]:
+    """Import a scenario's plug-in modules; its .py files kept with absolute paths (the
+    scenario then reads the same from anywhere: an FMU's copy, a campaign's folder)."""
+    from pneumadrive.plugins import load_plugins
+
+    load_plugins(names, base)
+    out = []
+    for name in names:
+        if name.endswith(".py"):
+            path = Path(name)
+            name = str((path if path.is_absolute() or base is None else Path(base) / path)
+                       .resolve())
+        out.append(name)
+    return tuple(out)
 
 
 def build_controller(scn: Scenario, model: ControlModel):

@@ -64,6 +64,12 @@ class PositionLaw(BuiltinController):
 
     plugin: ClassVar[PlugIn]
 
+    def __init_subclass__(cls, **kwargs):
+        # the class a scenario's position_law builds: found from the registry
+        super().__init_subclass__(**kwargs)
+        if "plugin" in cls.__dict__:
+            cls.plugin.extra.setdefault("cls", cls)
+
     def __init__(self, bench, model, gains: LawGains | None = None, *,
                  sample_time: float = 1e-3, **kwargs):
         cls = self.plugin.extra["gains"]

@@ -1,0 +1,155 @@
+"""Registering is the only step: a position law from outside the package, installed by
+pip as a distribution with a ``pneumadrive.plugins`` entry point, is named by a
+scenario file and run from the command line; a scenario's ``plugins`` key loads a law
+from a file beside it; a law's gain named like a supervisor's key is refused by name."""
+
+import base64
+import hashlib
+import json
+import os
+import subprocess
+import sys
+import zipfile
+
+import pytest
+
+import pneumadrive as pn
+from pneumadrive import plugins
+from pneumadrive.cli.commands import main
+from pneumadrive.errors import ParameterError
+
+LAW = '''
+"""A proportional position law with velocity feedforward: u = -k e_y + k_fv v_d."""
+from dataclasses import dataclass
+
+from pneumadrive.jit.dispatcher import kernel
+from pneumadrive.control.laws import LawGains, PositionLaw, law_plugin
+from pneumadrive.params import _q
+
+
+@dataclass(frozen=True)
+class PGains(LawGains):
+    k: float = _q("V/m", 0.0, 1e6, lo_open=True, default=400.0)
+    k_fv: float = _q("V s/m", 0.0, 1e3, default=12.0)
+
+
+@kernel
+def p_command(M, G, L, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d):
+    return -G.k * (y - y_d) + G.k_fv * v_d
+
+
+class PLaw(PositionLaw):
+    plugin = law_plugin("NAME", __name__, "p_command", PGains)
+'''
+
+SCENARIO = '''
+name = "my-law"
+bench = "default"
+PLUGINS
+[controller]
+law = "switching"
+position_law = "NAME"
+k = 500.0
+eps1 = "3 mm"
+[simulation]
+sample_time = "1 ms"
+substeps = 1
+[trajectory]
+start = "0 mm"
+end = "6 s"
+max_speed = "0.5 m/s"
+[[trajectory.moves]]
+start = "1 s"
+duration = "2 s"
+to = "125 mm"
+'''
+
+
+def _wheel(folder, module: str, law: str):
+    """A wheel of one module with an entry point in pneumadrive.plugins."""
+    name, version = "pneumadrive_mylaw", "0.1"
+    info = f"{name}-{version}.dist-info"
+    files = {
+        f"{module}.py": LAW.replace("NAME", law),
+        f"{info}/METADATA": f"Metadata-Version: 2.1\nName: pneumadrive-mylaw\nVersion: {version}\n",
+        f"{info}/WHEEL": "Wheel-Version: 1.0\nGenerator: a test\nRoot-Is-Purelib: true\n"
+                         "Tag: py3-none-any\n",
+        f"{info}/entry_points.txt": f"[pneumadrive.plugins]\nmylaw = {module}\n",
+    }
+    record = []
+    for path, text in files.items():
+        digest = base64.urlsafe_b64encode(hashlib.sha256(text.encode()).digest()).rstrip(b"=")
+        record.append(f"{path},sha256={digest.decode()},{len(text.encode())}")
+    record.append(f"{info}/RECORD,,")
+    files[f"{info}/RECORD"] = "\n".join(record) + "\n"
+    wheel = folder / f"{name}-{version}-py3-none-any.whl"
+    with zipfile.ZipFile(wheel, "w") as z:
+        for path, text in files.items():
+            z.writestr(path, text)
+    return wheel
+
+
+@pytest.mark.slow
+@pytest.mark.subprocess
+def test_a_law_installed_with_an_entry_point_runs_from_the_command_line(tmp_path):
+    site = tmp_path / "site"
+    wheel = _wheel(tmp_path, "pneumadrive_mylaw_module", "my-installed-p")
+    done = subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
+                           "--no-index", "--target", str(site), str(wheel)],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert (site / "pneumadrive_mylaw_module.py").is_file()
+    scenario = tmp_path / "mine.toml"
+    scenario.write_text(SCENARIO.replace("PLUGINS", "").replace("NAME", "my-installed-p"))
+    env = {**os.environ, "PYTHONPATH": str(site)}
+    done = subprocess.run([sys.executable, "-m", "pneumadrive", "run", str(scenario),
+                           "--out", str(tmp_path / "out")], capture_output=True, text=True,
+                          env=env, timeout=600)
+    assert done.returncode == 0, done.stderr
+    metrics = json.loads((tmp_path / "out" / "metrics.json").read_text())
+    assert metrics["max_dynamic_error_measured_m"] > 0
+    # without the distribution, the same file names a law nobody registered
+    done = subprocess.run([sys.executable, "-m", "pneumadrive", "run", str(scenario),
+                           "--out", str(tmp_path / "out2")], capture_output=True, text=True,
+                          timeout=600)
+    assert done.returncode == 2
+    assert "controller.position_law = 'my-installed-p': must be one of" in done.stderr
+
+
+def test_a_scenarios_plugins_key_loads_a_law_beside_it(tmp_path, capsys):
+    (tmp_path / "laws").mkdir()
+    (tmp_path / "laws" / "my_file_law.py").write_text(LAW.replace("NAME", "my-file-p"))
+    scenario = tmp_path / "mine.toml"
+    scenario.write_text(SCENARIO.replace("PLUGINS", 'plugins = ["laws/my_file_law.py"]')
+                        .replace("NAME", "my-file-p").replace('end = "6 s"', 'end = "3.5 s"'))
+    try:
+        scn = pn.load_scenario(scenario)
+        assert scn.controller.position_law == "my-file-p"
+        assert scn.plugins == (str((tmp_path / "laws" / "my_file_law.py").resolve()),)
+        again = pn.Scenario.from_dict(scn.to_dict())     # anywhere: the path is absolute
+        assert again.plugins == scn.plugins
+        assert main(["run", str(scenario), "--out", str(tmp_path / "out")]) == 0
+    finally:
+        plugins.unregister("law", "my-file-p")
+        sys.modules.pop("pneumadrive_plugin_my_file_law", None)
+    bad = tmp_path / "bad.toml"
+    bad.write_text(SCENARIO.replace("PLUGINS", 'plugins = ["laws/none_such.py"]')
+                   .replace("NAME", "my-file-p"))
+    assert main(["run", str(bad), "--out", str(tmp_path / "out3")]) == 2
+    assert "plugins: 'laws/none_such.py': no such file" in capsys.readouterr().err
+
+
+def test_a_gain_named_like_a_supervisor_key_is_refused_by_name(tmp_path, monkeypatch):
+    text = LAW.replace("NAME", "my-clash").replace("k_fv: float", "eps1: float")
+    text = text.replace("G.k_fv", "G.eps1")
+    (tmp_path / "my_clash_law.py").write_text(text)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    try:
+        plugins.load_plugins(["my_clash_law"])
+        with pytest.raises(ParameterError, match=r"law 'my-clash' \(my_clash_law\): its gain "
+                                                 r"'eps1' is also a supervisor's key"):
+            pn.load_scenario("paper-fig10")
+    finally:
+        plugins.unregister("law", "my-clash")
+        sys.modules.pop("my_clash_law", None)
+    pn.load_scenario("paper-fig10")   # the built-ins alone again
