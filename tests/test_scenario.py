@@ -107,3 +107,33 @@ def test_moves_are_changed_one_by_index_or_all_at_once():
         scn.replace(**{"trajectory.moves.speed": 1.0})
     with pytest.raises(ParameterError, match="peak speed"):  # validated like the file
         scn.replace(**{"trajectory.moves.duration": "0.5 s"})
+
+
+def test_bench_sections_lay_over_the_default_or_a_bench_file(tmp_path):
+    """[bench.friction] over the default bench (one value changed, the rest the
+    default's), or over the bench file that [bench] file names; an unknown section is a
+    one-line error naming the allowed ones."""
+    base = pn.load_scenario("paper-fig10").to_toml()
+    head, _, rest = base.partition("[bench")
+    # the scenario without its inline bench, then the overlay
+    tail = rest[rest.index("\n[controller]"):]
+    over = tmp_path / "over.toml"
+    over.write_text(head + '[bench.friction]\nstatic_force_pos = "150 N"\n'
+                    '[bench.load]\nmass = "20 kg"\n' + tail)
+    scn = pn.load_scenario(over)
+    want = pn.default_bench().replace(**{"friction.static_force_pos": 150.0, "load.mass": 20.0})
+    assert scn.bench == want
+    (tmp_path / "mine.toml").write_text(pn.default_bench().replace(
+        **{"cylinder.dead_volume_p": 2e-4}).to_toml())
+    on_file = tmp_path / "onfile.toml"
+    on_file.write_text(head + '[bench]\nfile = "mine.toml"\n[bench.friction]\n'
+                       'static_force_pos = "150 N"\n' + tail)
+    scn = pn.load_scenario(on_file)
+    assert scn.bench.cylinder.dead_volume_p == 2e-4 and scn.bench.friction.static_force_pos == 150.0
+    again = pn.Scenario.from_dict(scn.to_dict())   # written back whole, inline
+    assert again.bench == scn.bench
+    bad = tmp_path / "bad.toml"
+    bad.write_text(head + '[bench.frictio]\nstatic_force_pos = "150 N"\n' + tail)
+    with pytest.raises(pn.ParameterError, match=r"bench.frictio: unknown key; allowed: file, "
+                                                r"cylinder, load, friction"):
+        pn.load_scenario(bad)

@@ -457,10 +457,29 @@ def _read(path: Path) -> Scenario:
 
 
 def _bench(ref, base: Path | None) -> Bench:
+    """``bench = "default"`` or a file name; or a ``[bench]`` table: a whole bench
+    inline (every section), or sections laid over the default bench or over the bench
+    file its ``file`` key names (``[bench.friction]`` with ``static_force_pos = "150
+    N"``: that one value changed)."""
     if ref == "default":
         return default_bench()
     if isinstance(ref, dict):
-        return Bench.from_dict(ref, base_dir=base)
+        table = dict(ref)
+        start = table.pop("file", None)
+        if start is None and set(_BENCH_SECTIONS) <= set(table):
+            return Bench.from_dict(table, base_dir=base)
+        if start is not None and not isinstance(start, str):
+            raise ParameterError(f"bench.file = {start!r}: expected \"default\" or a file name")
+        bench = _bench(start or "default", base)
+        changes = {}
+        for section, values in table.items():
+            if section not in _BENCH_SECTIONS:
+                raise ParameterError(f"bench.{section}: unknown key; allowed: file, "
+                                     f"{', '.join(_BENCH_SECTIONS)}")
+            if not isinstance(values, dict):
+                raise ParameterError(f"[bench.{section}]: expected a table of its values")
+            changes.update({f"{section}.{key}": value for key, value in values.items()})
+        return bench.replace(**changes) if changes else bench
     if isinstance(ref, str):
         return Bench.from_toml((base or Path.cwd()) / ref)
     raise ParameterError(f"bench = {ref!r}: expected \"default\", a file name or a table")
