@@ -153,3 +153,24 @@ def test_a_gain_named_like_a_supervisor_key_is_refused_by_name(tmp_path, monkeyp
         plugins.unregister("law", "my-clash")
         sys.modules.pop("my_clash_law", None)
     pn.load_scenario("paper-fig10")   # the built-ins alone again
+
+
+def test_a_plug_ins_typing_error_names_the_plug_in(tmp_path, capsys):
+    """A law whose kernel reads a gain it does not have: numba's error, in one line that
+    names the law and its module, not 'internal error (a bug in pneumadrive)'."""
+    (tmp_path / "my_typo_law.py").write_text(
+        LAW.replace("NAME", "my-typo").replace("G.k_fv * v_d", "G.k_fvv * v_d"))
+    scenario = tmp_path / "typo.toml"
+    scenario.write_text(SCENARIO.replace("PLUGINS", 'plugins = ["my_typo_law.py"]')
+                        .replace("NAME", "my-typo"))
+    try:
+        assert main(["run", str(scenario), "--out", str(tmp_path / "out")]) == 2
+    finally:
+        plugins.unregister("law", "my-typo")
+        sys.modules.pop("pneumadrive_plugin_my_typo_law", None)
+    err = [x for x in capsys.readouterr().err.strip().splitlines()
+           if x.startswith("pneumadrive: error")]
+    assert len(err) == 1, err         # one error line (the progress lines aside)
+    assert "law plug-in 'my-typo' (pneumadrive_plugin_my_typo_law): its kernels did not " \
+           "compile: a record has no slot 'k_fvv'" in err[0]
+    assert err[0].startswith("pneumadrive: error: ") and "internal error" not in err[0]

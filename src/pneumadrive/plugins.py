@@ -137,6 +137,35 @@ def _load_entry_points() -> None:
                           f"{type(exc).__name__}: {exc}", stacklevel=3)
 
 
+def compile_error(used, exc: BaseException) -> ParameterError | None:
+    """If ``exc`` came out of numba's compiler while compiling kernels of ``used`` (the
+    plug-ins of one compiled loop) and one of them is from outside the package: a
+    one-line error naming it and numba's reason (numba may raise even a bare KeyError
+    for a record slot a kernel reads and its record lacks). Else None: ours to report."""
+    import os
+    import re
+
+    outside = [p for p in used if not p.module.startswith("pneumadrive.")]
+    if not outside:
+        return None
+    tb, in_numba = exc.__traceback__, False
+    while tb is not None:
+        if f"{os.sep}numba{os.sep}" in tb.tb_frame.f_code.co_filename:
+            in_numba = True
+            break
+        tb = tb.tb_next
+    if not in_numba:
+        return None
+    text = re.sub(r"\x1b\[[0-9;]*m", "", str(exc)).strip()
+    lines = [x.strip() for x in text.splitlines() if x.strip()]
+    reason = next((x for x in lines if not x.startswith(("Failed in", "During:", "<source"))),
+                  "") or type(exc).__name__
+    if isinstance(exc, KeyError):
+        reason = f"a record has no slot {exc.args[0]!r} (KeyError)"
+    names = ", ".join(f"{p.role} plug-in {p.name!r} ({p.module})" for p in outside)
+    return ParameterError(f"{names}: its kernels did not compile: {reason[:300]}")
+
+
 def load_plugins(names, base=None) -> tuple[str, ...]:
     """Import the plug-in modules a scenario lists (``plugins = [...]``): a module name,
     or a ``.py`` file (relative to ``base``, the scenario file's folder). Returns the

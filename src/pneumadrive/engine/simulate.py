@@ -443,21 +443,30 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
                           "law=%s, supervisor=%s (first run only, about %s)", friction.name,
                           flow.name, chamber.name, spec.law.name, spec.supervisor.name,
                           "5 s; its integrator in a second process" if awaiting() else "6 s")
-            if every == 1 and n + 1 <= _CHUNK and stream is None:  # the whole run, one call
-                ref = _reference(trajectory, n, float(sample_time))
-                noise = noise_table(chain, n + 1)
-                # memory a dropped run's Result held, if nobody holds it now (_spare)
-                out = _OUT.get(n + 1, lambda: SIGNALS.empty(n + 1))
-                ctl = _CTL.get(n + 1, lambda: CONTROL_SIGNALS.empty(n + 1))
-                status, k = loop.run_closed_loop(
-                    P, T, x, D, spec.model, spec.gains, spec.memory, spec.constants,
-                    spec.state, S, SM, noise, ref, float(sample_time), substeps, out, ctl,
-                    ev_t, ev_kind, ev_count, 0, True, F, GD, GM)
-            else:
-                status, k, out, ctl = _chunked(
-                    loop, spec, trajectory, chain, n, every, P, T, x, D, S, SM,
-                    float(sample_time), substeps, ev_t, ev_kind, ev_count, F, GD, GM,
-                    stream=stream, internal_state=internal_state)
+            try:
+                if every == 1 and n + 1 <= _CHUNK and stream is None:  # the whole run
+                    ref = _reference(trajectory, n, float(sample_time))
+                    noise = noise_table(chain, n + 1)
+                    # memory a dropped run's Result held, if nobody holds it now (_spare)
+                    out = _OUT.get(n + 1, lambda: SIGNALS.empty(n + 1))
+                    ctl = _CTL.get(n + 1, lambda: CONTROL_SIGNALS.empty(n + 1))
+                    status, k = loop.run_closed_loop(
+                        P, T, x, D, spec.model, spec.gains, spec.memory, spec.constants,
+                        spec.state, S, SM, noise, ref, float(sample_time), substeps, out, ctl,
+                        ev_t, ev_kind, ev_count, 0, True, F, GD, GM)
+                else:
+                    status, k, out, ctl = _chunked(
+                        loop, spec, trajectory, chain, n, every, P, T, x, D, S, SM,
+                        float(sample_time), substeps, ev_t, ev_kind, ev_count, F, GD, GM,
+                        stream=stream, internal_state=internal_state)
+            except Exception as exc:   # a plug-in of one's own that numba cannot compile
+                from pneumadrive.plugins import compile_error
+
+                blamed = compile_error((friction, flow, chamber, spec.law, spec.supervisor),
+                                       exc)
+                if blamed is None:
+                    raise
+                raise blamed from exc
                 if every > 1:
                     info["record_every"] = every
                     info["control_sample_time"] = sample_time
