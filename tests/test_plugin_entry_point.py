@@ -174,3 +174,42 @@ def test_a_plug_ins_typing_error_names_the_plug_in(tmp_path, capsys):
     assert "law plug-in 'my-typo' (pneumadrive_plugin_my_typo_law): its kernels did not " \
            "compile: a record has no slot 'k_fvv'" in err[0]
     assert err[0].startswith("pneumadrive: error: ") and "internal error" not in err[0]
+
+
+SUPERVISOR = '''
+"""The paper's switching rule under another name: a supervisor of one's own."""
+from pneumadrive.control.supervisors import SwitchingSupervisor
+from pneumadrive.control.supervisors.paper import PAPER
+from pneumadrive.plugins import PlugIn, register
+
+MINE = register(PlugIn(role="supervisor", name="my-paper", module=PAPER.module,
+                       kernels=dict(PAPER.kernels), slots=PAPER.slots, doc="a copy"))
+
+
+class MySwitching(SwitchingSupervisor):
+    name = "my-switching"
+    plugin = MINE
+'''
+
+
+def test_a_supervisor_registered_outside_is_a_scenarios_law(tmp_path):
+    """Registering a supervisor class (its plug-in, its law name) is the only step: a
+    scenario's law = "my-switching" builds it, with the paper's keys, and it runs."""
+    (tmp_path / "my_supervisor.py").write_text(SUPERVISOR)
+    text = pn.load_scenario("paper-fig10").to_toml()
+    text = text.replace('law = "switching"', 'law = "my-switching"')
+    text = 'plugins = ["my_supervisor.py"]\n' + text
+    path = tmp_path / "mine.toml"
+    path.write_text(text)
+    try:
+        scn = pn.load_scenario(path)
+        assert scn.controller.law == "my-switching"
+        r = pn.run_scenario(scn).result
+        assert r.info["plug-ins"]["supervisor"] == "my-paper"
+        assert (r["ctrl_mode"] == 1).any()
+        with pytest.raises(ParameterError, match=r"must be one of \('position', 'switching', "
+                                                 r"'robust', 'settle', 'my-switching'\)"):
+            pn.Scenario.from_dict({**scn.to_dict(), "controller": {"law": "nope"}})
+    finally:
+        plugins.unregister("supervisor", "my-paper")
+        sys.modules.pop("pneumadrive_plugin_my_supervisor", None)

@@ -26,8 +26,7 @@ from typing import Any, ClassVar
 
 from pneumadrive.control.laws import LawGains, PositionGains, position_laws
 from pneumadrive.control.model import ControlModel, IdentificationGrid, identify
-from pneumadrive.control.supervisors import (RobustParams, RobustSwitching, SettleSwitching,
-                                  SwitchingParams, SwitchingSupervisor)
+from pneumadrive.control.supervisors import RobustParams, RobustSwitching, SwitchingParams
 from pneumadrive.errors import ParameterError
 from pneumadrive.faults import Fault, Guard, parse_faults
 from pneumadrive.results.metrics import MetricOptions, compute_metrics
@@ -39,10 +38,31 @@ from pneumadrive.io.tomlwrite import toml_text as _toml
 from pneumadrive.trajectory import Trajectory
 from pneumadrive.units import format_quantity, parse_quantity
 
-LAWS = ("position", "switching", "robust", "settle")
-# the supervised laws: their supervisor class (its params_class gives the table's keys)
-_SUPERVISED = {"switching": SwitchingSupervisor, "robust": RobustSwitching,
-               "settle": SettleSwitching}
+def supervised_laws() -> dict[str, type]:
+    """The supervised laws a scenario names with ``law``, by their class's ``name``
+    (``switching``, ``robust``, ``settle``, and any registered supervisor with a class):
+    the supervisor class, whose ``params_class`` gives the ``[controller]`` keys."""
+    from pneumadrive.plugins import _REGISTRY, _load_builtins
+
+    _load_builtins()
+    return {p.extra["cls"].name: p.extra["cls"] for p in _REGISTRY["supervisor"].values()
+            if "cls" in p.extra}
+
+
+def _laws() -> tuple[str, ...]:
+    """Every ``law`` a scenario may give: position control alone, or a supervised law."""
+    return ("position",) + tuple(supervised_laws())
+
+
+def _keys(law: str) -> tuple[str, ...]:
+    """A supervised law's keys in ``[controller]``."""
+    return tuple(f.name for f in fields(supervised_laws()[law].params_class))
+
+
+def _switching_keys() -> tuple[str, ...]:
+    """Every supervised law's keys."""
+    return tuple(dict.fromkeys(k for law in supervised_laws() for k in _keys(law)))
+
 _NAME = re.compile(r"[A-Za-z0-9._-]{1,100}")
 CHAINS = ("bench", "ideal")
 _TOP = ("name", "title", "description", "bench", "controller", "trajectory", "simulation",
@@ -71,8 +91,6 @@ def _law_keys(name: str) -> dict[str, str]:
     return keys
 
 
-_KEYS = {law: tuple(f.name for f in fields(cls.params_class)) for law, cls in _SUPERVISED.items()}
-_SWITCHING_KEYS = tuple(dict.fromkeys(k for keys in _KEYS.values() for k in keys))
 _BENCH_SECTIONS = tuple(f.name for f in fields(Bench) if f.name != "base_dir")
 
 
@@ -88,8 +106,8 @@ class ControllerSpec:
     switching: SwitchingParams | RobustParams | None = None
 
     def __post_init__(self) -> None:
-        if self.law not in LAWS:
-            raise ParameterError(f"controller.law = {self.law!r}: must be one of {LAWS}")
+        if self.law not in _laws():
+            raise ParameterError(f"controller.law = {self.law!r}: must be one of {_laws()}")
         laws = position_laws()
         if self.position_law not in laws:
             raise ParameterError(f"controller.position_law = {self.position_law!r}: must be "
@@ -98,8 +116,9 @@ class ControllerSpec:
         if not isinstance(self.gains, gains_cls):
             raise ParameterError(f"controller gains: expected {gains_cls.__name__} for "
                                  f"position_law = {self.position_law!r}")
-        if self.law in _SUPERVISED:
-            params_class = _SUPERVISED[self.law].params_class
+        supervised = supervised_laws()
+        if self.law in supervised:
+            params_class = supervised[self.law].params_class
             if self.switching is None:
                 object.__setattr__(self, "switching", params_class())
             elif not isinstance(self.switching, params_class):
@@ -107,15 +126,15 @@ class ControllerSpec:
                                      f"{params_class.__name__}")
         if self.law == "position" and self.switching is not None:
             raise ParameterError("controller: switching parameters need a supervised law "
-                                 f"({', '.join(_SUPERVISED)})")
+                                 f"({', '.join(supervised)})")
 
     @classmethod
     def from_dict(cls, table: dict) -> "ControllerSpec":
         if not isinstance(table, dict):
             raise ParameterError("[controller]: expected a table")
         law = table.get("law")
-        if law not in LAWS:
-            raise ParameterError(f"controller.law = {law!r}: must be one of {LAWS}")
+        if law not in _laws():
+            raise ParameterError(f"controller.law = {law!r}: must be one of {_laws()}")
         name = table.get("position_law", "linearising")
         laws = position_laws()
         if name not in laws:
@@ -126,9 +145,10 @@ class ControllerSpec:
         allowed = {"law", "position_law"} | set(keys)
         if name == "linearising":
             allowed.add("poles")
-        if law in _SUPERVISED:
-            allowed |= set(_KEYS[law])
-        every = {"poles"} | set(_SWITCHING_KEYS) | {k for n in laws for k in _law_keys(n)}
+        supervised = supervised_laws()
+        if law in supervised:
+            allowed |= set(_keys(law))
+        every = {"poles"} | set(_switching_keys()) | {k for n in laws for k in _law_keys(n)}
         for key in sorted(table):
             if key in allowed:
                 continue
@@ -146,9 +166,9 @@ class ControllerSpec:
         else:
             gains = gains_cls.from_dict({keys[k]: table[k] for k in keys if k in table})
         switching = None
-        if law in _SUPERVISED:
-            switching = _SUPERVISED[law].params_class.from_dict(
-                {k: table[k] for k in _KEYS[law] if k in table})
+        if law in supervised:
+            switching = supervised[law].params_class.from_dict(
+                {k: table[k] for k in _keys(law) if k in table})
         return cls(law=law, position_law=name, gains=gains, switching=switching)
 
     def to_dict(self) -> dict:
@@ -164,10 +184,11 @@ class ControllerSpec:
         """A copy with keys of the ``[controller]`` table changed (validated)."""
         table = self.to_dict()
         if "position_law" in changes and changes["position_law"] != self.position_law:
-            table = {k: v for k, v in table.items() if k in ("law",) + _SWITCHING_KEYS}
+            table = {k: v for k, v in table.items() if k in ("law",) + _switching_keys()}
         if "law" in changes and changes["law"] != self.law:
-            keep = _KEYS.get(changes["law"], ())
-            table = {k: v for k, v in table.items() if k not in _SWITCHING_KEYS or k in keep}
+            keep = _keys(changes["law"]) if changes["law"] in supervised_laws() else ()
+            switching = _switching_keys()
+            table = {k: v for k, v in table.items() if k not in switching or k in keep}
         if "poles" in changes:
             table = {k: v for k, v in table.items() if k not in ("k_y", "k_v", "k_a")}
         if "eps1" in changes and "eps_back" not in changes \
@@ -183,7 +204,7 @@ class ControllerSpec:
                                                     sample_time=sample_time)
         if self.law == "position":
             return position
-        cls = _SUPERVISED[self.law]
+        cls = supervised_laws()[self.law]
         params = {f.name: getattr(self.switching, f.name) for f in fields(cls.params_class)}
         if issubclass(cls, RobustSwitching):  # counts its windows in samples
             params["sample_time"] = sample_time

@@ -94,12 +94,19 @@ class SwitchingSupervisor(BuiltinController):
     eps2 [m/s], eps_back [m] (default 10 eps1).
 
     A subclass names another supervisor plug-in and its parameters (``plugin``,
-    ``params_class``): the rest is the same.
+    ``params_class``) and the name a scenario's ``law`` gives it (``name``): the rest is
+    the same, and registering its plug-in makes it a scenario's law.
     """
 
     name = "switching"
     plugin = PAPER
     params_class = SwitchingParams
+
+    def __init_subclass__(cls, **kwargs):
+        # the class a scenario's law = name builds: found from the registry
+        super().__init_subclass__(**kwargs)
+        if "plugin" in cls.__dict__:
+            cls.plugin.extra.setdefault("cls", cls)
 
     def __init__(self, position, *, bench=None, model=None, **params):
         self.params = self.params_class(**params)
@@ -157,3 +164,6 @@ class SwitchingSupervisor(BuiltinController):
             return pressure_command(self._M, self._K, m.y, m.v, m.p_P, m.p_N,
                                     float(self._H["p_p_d"]), float(self._H["p_n_d"]))
         return self._python.step(t, m, r)
+
+
+PAPER.extra.setdefault("cls", SwitchingSupervisor)
