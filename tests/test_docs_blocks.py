@@ -24,7 +24,7 @@ PAGES = sorted([ROOT / "README.md", *(p for p in (ROOT / "docs").rglob("*.md")
                                       if not {"_build", "generated"} & set(p.parts))])
 # a fence's language, or a MyST directive ({toctree}, {eval-rst}...: not code)
 FENCE = re.compile(r"^```(\{[\w-]+\}|\w*)[^\n]*\n(.*?)^```\s*$", re.S | re.M)
-CODE = ("python", "console", "toml")
+CODE = ("python", "console", "toml", "c")
 #: what .ci/run itself runs: the installs, the tests and the docs build
 CI_LINES = ("python3 -m pip install", "pip install", "python -m sphinx", "python3 -m pytest")
 
@@ -91,6 +91,17 @@ def test_every_block_of_the_page_runs(page, tmp_path, monkeypatch):
                                       env=env, capture_output=True, text=True, timeout=600)
                 assert proc.returncode == 0, f"{where}: {cmd}\n{proc.stderr[-2000:]}"
                 ran += 1
+        elif lang == "c":   # compiled against the header of an exported controller
+            from pneumadrive.cexport import CFLAGS, compiler, export_c
+
+            folder = tmp_path / f"c-{ran}"
+            export_c("paper-fig10", folder)
+            (folder / "block.c").write_text(code)
+            proc = subprocess.run([compiler(), *CFLAGS, "-Wall", "-Wextra", "-Werror", "-c",
+                                   str(folder / "block.c"), "-o", str(folder / "block.o"),
+                                   f"-I{folder}"], capture_output=True, text=True)
+            assert proc.returncode == 0, f"{where}:\n{proc.stderr[-2000:]}"
+            ran += 1
         elif lang == "toml":
             import pneumadrive as pn
             from pneumadrive.experiments.scenario import Scenario

@@ -148,18 +148,25 @@ def test_drive_and_controller_fmus_are_run_scenario(fmus, reference, tmp_path):
     assert 0 < np.count_nonzero(rows[:, 14]) < rows.shape[0]  # the supervisor switched
 
 
+def _four_equal_runs(drive, ctrl, duration, tmp_path):
+    """The pair run, freed and run again, then two pairs side by side (fmu_master.py
+    twice): the four runs, checked equal to the bit."""
+    out = tmp_path / "twice.npy"
+    _master("twice", drive, ctrl, duration, out)
+    runs = np.load(out)
+    assert runs.shape[0] == 4
+    for other in runs[1:]:
+        np.testing.assert_array_equal(other, runs[0])
+    return runs
+
+
 @pytest.mark.subprocess
 def test_the_fmi2_fmus_instantiate_again_and_side_by_side(fmus, reference, tmp_path):
     """In one process: the drive and controller FMUs run, freed and run again, then two
     pairs side by side, stepped in turn: four runs equal to the bit, and to run_scenario
     (pythonfmu 0.7 released the script module's namespace once per instantiation; the
     second one failed: fmi/slaves.py, pin)."""
-    out = tmp_path / "twice.npy"
-    _master("twice", fmus[0], fmus[1], 2.0, out)
-    runs = np.load(out)
-    assert runs.shape[0] == 4
-    for other in runs[1:]:
-        np.testing.assert_array_equal(other, runs[0])
+    runs = _four_equal_runs(fmus[0], fmus[1], 2.0, tmp_path)
     n = runs.shape[1]
     assert np.max(np.abs(runs[0][:, 0] - reference["y"][:n])) <= 1e-12
     assert np.ptp(runs[0][:, 0]) > 1e-3
@@ -214,12 +221,7 @@ def test_the_fmi3_fmus_and_the_closed_loop_fmu_instantiate_again(fmus3, closed_l
     """The other Python FMUs: the FMI 3.0 pair run, freed, run again and two side by side;
     the closed-loop FMU simulated twice in one process, then two instances side by side,
     all equal to run_scenario's run."""
-    out = tmp_path / "twice3.npy"
-    _master("twice", fmus3[0], fmus3[1], 1.0, out)
-    runs = np.load(out)
-    assert runs.shape[0] == 4
-    for other in runs[1:]:
-        np.testing.assert_array_equal(other, runs[0])
+    _four_equal_runs(fmus3[0], fmus3[1], 1.0, tmp_path)
     _master("closed", closed_loop, 1.0, tmp_path / "closed2.npy", 2)
     runs = np.load(tmp_path / "closed2.npy")
     assert runs.shape[0] == 2 and runs.shape[1] == 1001
@@ -276,11 +278,7 @@ def test_the_binary_controller_instantiates_again_and_side_by_side(binary, fmus,
     scn = pn.load_scenario("paper-fig10").with_sensors(pn.SensorChain.ideal_sensors())
     ref = pn.run_scenario(scn).result
     for drive, ctrl in ((fmus[0], binary["ideal"]), (fmus3[0], binary["ideal3"])):
-        out = tmp_path / "twice.npy"
-        _master("twice", drive, ctrl, 2.0, out)
-        runs = np.load(out)
-        for other in runs[1:]:
-            np.testing.assert_array_equal(other, runs[0])
+        runs = _four_equal_runs(drive, ctrl, 2.0, tmp_path)
         n = runs.shape[1]
         np.testing.assert_array_equal(runs[0][:-1, 12], ref["u_P"][:n - 1])
 

@@ -18,29 +18,7 @@ from pneumadrive import plugins
 from pneumadrive.cli.commands import main
 from pneumadrive.errors import ParameterError
 
-LAW = '''
-"""A proportional position law with velocity feedforward: u = -k e_y + k_fv v_d."""
-from dataclasses import dataclass
-
-from pneumadrive.jit.dispatcher import kernel
-from pneumadrive.control.laws import LawGains, PositionLaw, law_plugin
-from pneumadrive.params import _q
-
-
-@dataclass(frozen=True)
-class PGains(LawGains):
-    k: float = _q("V/m", 0.0, 1e6, lo_open=True, default=400.0)
-    k_fv: float = _q("V s/m", 0.0, 1e3, default=12.0)
-
-
-@kernel
-def p_command(M, G, L, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d):
-    return -G.k * (y - y_d) + G.k_fv * v_d
-
-
-class PLaw(PositionLaw):
-    plugin = law_plugin("NAME", __name__, "p_command", PGains)
-'''
+from test_plugin_outside import LAW  # noqa: E402  (the same law, named NAME)
 
 SCENARIO = '''
 name = "my-law"

@@ -33,13 +33,13 @@ def p_command(M, G, L, y, v, a, p_p, p_n, y_d, v_d, a_d, j_d):
 
 
 class PLaw(PositionLaw):
-    plugin = law_plugin("my-p", __name__, "p_command", PGains)
+    plugin = law_plugin("NAME", __name__, "p_command", PGains)
 '''
 
 
 @pytest.mark.slow
 def test_a_law_in_one_file_runs_compiled_and_supervised(tmp_path, bench, monkeypatch):
-    (tmp_path / "my_p_law.py").write_text(textwrap.dedent(LAW))
+    (tmp_path / "my_p_law.py").write_text(textwrap.dedent(LAW).replace("NAME", "my-p"))
     monkeypatch.syspath_prepend(str(tmp_path))
     mod = importlib.import_module("my_p_law")
     try:

@@ -69,6 +69,18 @@ EXAMPLES = {
 }
 
 
+def _export_options(parser, sensors: str, example: str, replaced: str) -> None:
+    """The options export-fmu and export-c share: the chain, --set, --overwrite and
+    --allow-poor-fit."""
+    parser.add_argument("--sensors", choices=("scenario", "ideal", "bench"),
+                        default="scenario", help=sensors)
+    parser.add_argument("--set", action="append", metavar="NAME=VALUE",
+                        help=f"change a dotted parameter, e.g. {example}")
+    parser.add_argument("--overwrite", action="store_true", help=f"replace {replaced}")
+    parser.add_argument("--allow-poor-fit", action="store_true",
+                        help="export on a control model whose fit has R^2 below 0.96")
+
+
 def _epilog(command: str) -> str:
     return "examples:\n" + "\n".join(f"  {line}" for line in EXAMPLES[command])
 
@@ -778,33 +790,22 @@ def build_parser() -> argparse.ArgumentParser:
     fmu.add_argument("kind", choices=("drive", "controller", "closed-loop"))
     fmu.add_argument("scenario", help="a scenario file, or a built-in name")
     fmu.add_argument("--out", required=True, help="the FMU file (NAME.fmu)")
-    fmu.add_argument("--sensors", choices=("scenario", "ideal", "bench"), default="scenario",
-                     help="the drive's measurement chain: the scenario's (default), ideal, "
-                     "or the bench's")
-    fmu.add_argument("--set", action="append", metavar="NAME=VALUE",
-                     help="change a dotted parameter, e.g. supply.supply_pressure=\"6 bar\"")
+    _export_options(fmu, "the drive's measurement chain: the scenario's (default), ideal, "
+                    "or the bench's", "supply.supply_pressure=\"6 bar\"", "an existing FMU file")
     fmu.add_argument("--fmi", choices=("2", "3"), default="2",
                      help="FMI version: 2 (pythonfmu, default) or 3 (pythonfmu3)")
     fmu.add_argument("--binary", action="store_true",
                      help="the controller compiled from C with the system compiler, no "
                      "Python inside")
-    fmu.add_argument("--overwrite", action="store_true", help="replace an existing FMU file")
-    fmu.add_argument("--allow-poor-fit", action="store_true",
-                     help="run on a control model whose fit has R^2 below 0.96")
     fmu.set_defaults(func=_cmd_export_fmu)
     xc = sub.add_parser("export-c", help="a scenario's controller as portable C99 (a .c and "
                         "a .h, with a README)")
     xc.add_argument("--bench", help=_BENCH)
     xc.add_argument("scenario", help="a scenario file, or a built-in name")
     xc.add_argument("--out", required=True, help="the folder to write")
-    xc.add_argument("--sensors", choices=("scenario", "ideal", "bench"), default="scenario",
-                    help="the chain the controller is fed by: the scenario's (default), ideal "
-                    "(it then reads the acceleration) or the bench's (it estimates it)")
-    xc.add_argument("--set", action="append", metavar="NAME=VALUE",
-                    help="change a dotted parameter, e.g. controller.k_p=200")
-    xc.add_argument("--overwrite", action="store_true", help="replace an existing folder")
-    xc.add_argument("--allow-poor-fit", action="store_true",
-                    help="export on a control model whose fit has R^2 below 0.96")
+    _export_options(xc, "the chain the controller is fed by: the scenario's (default), "
+                    "ideal (it then reads the acceleration) or the bench's (it estimates it)",
+                    "controller.k_p=200", "an existing folder")
     xc.set_defaults(func=_cmd_export_c)
     b = sub.add_parser("bench", help="print (or write) a bench parameter file, validated")
     b.add_argument("--bench", help="bench file to validate and normalise; default: built-in")

@@ -125,6 +125,35 @@ static int set_real(state *s, unsigned int vr, double value)
     return 0;
 }}
 
+/* FMU states: a copy of the state, made with the FMI version's allocator */
+static int state_get(const state *s, void **slot, void *(*alloc)(size_t, size_t))
+{{
+    state *copy = *slot ? (state *)*slot : (state *)alloc(1, sizeof(state));
+    if (!copy) return 1;
+    *copy = *s;
+    *slot = copy;
+    return 0;
+}}
+
+static int state_serialize(const void *st, unsigned char *out, size_t size)
+{{
+    if (size < sizeof(state) || !st) return 1;
+    memcpy(out, st, sizeof(state));
+    return 0;
+}}
+
+static int state_deserialize(const unsigned char *in, size_t size, void **slot,
+                             void *(*alloc)(size_t, size_t))
+{{
+    state *copy;
+    if (size != sizeof(state)) return 1;
+    copy = (state *)alloc(1, sizeof(state));
+    if (!copy) return 1;
+    memcpy(copy, in, sizeof(state));
+    *slot = copy;
+    return 0;
+}}
+
 /* one communication step, one sample; 0, or 1 with the reason in why */
 static int sample(state *s, double t, double h, char *why, size_t n)
 {{
@@ -358,12 +387,7 @@ FMI_EXPORT fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind 
 FMI_EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate)
 {
     component *comp = (component *)c;
-    state *copy = *FMUstate ? (state *)*FMUstate
-                            : (state *)comp->cb.allocateMemory(1, sizeof(state));
-    if (!copy) return fmi2Error;
-    *copy = comp->s;
-    *FMUstate = copy;
-    return fmi2OK;
+    return state_get(&comp->s, FMUstate, comp->cb.allocateMemory) ? fmi2Error : fmi2OK;
 }
 FMI_EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate)
 {
@@ -383,20 +407,14 @@ FMI_EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUsta
                                              fmi2Byte serializedState[], size_t size)
 {
     (void)c;
-    if (size < sizeof(state) || !FMUstate) return fmi2Error;
-    memcpy(serializedState, FMUstate, sizeof(state));
-    return fmi2OK;
+    return state_serialize(FMUstate, (unsigned char *)serializedState, size) ? fmi2Error
+                                                                             : fmi2OK;
 }
 FMI_EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[],
                                                size_t size, fmi2FMUstate *FMUstate)
 {
-    state *copy;
-    if (size != sizeof(state)) return fmi2Error;
-    copy = (state *)((component *)c)->cb.allocateMemory(1, sizeof(state));
-    if (!copy) return fmi2Error;
-    memcpy(copy, serializedState, sizeof(state));
-    *FMUstate = copy;
-    return fmi2OK;
+    return state_deserialize((const unsigned char *)serializedState, size, FMUstate,
+                             ((component *)c)->cb.allocateMemory) ? fmi2Error : fmi2OK;
 }
 FMI_EXPORT fmi2Status fmi2GetDirectionalDerivative(fmi2Component c,
         const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
@@ -657,11 +675,7 @@ FMI_EXPORT fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 t, fmi3Float64 h,
 
 FMI_EXPORT fmi3Status fmi3GetFMUState(fmi3Instance c, fmi3FMUState *FMUState)
 {
-    state *copy = *FMUState ? (state *)*FMUState : (state *)malloc(sizeof(state));
-    if (!copy) return fmi3Error;
-    *copy = ((component *)c)->s;
-    *FMUState = copy;
-    return fmi3OK;
+    return state_get(&((component *)c)->s, FMUState, calloc) ? fmi3Error : fmi3OK;
 }
 FMI_EXPORT fmi3Status fmi3SetFMUState(fmi3Instance c, fmi3FMUState FMUState)
 {
@@ -682,21 +696,13 @@ FMI_EXPORT fmi3Status fmi3SerializeFMUState(fmi3Instance c, fmi3FMUState FMUStat
                                             fmi3Byte serializedState[], size_t size)
 {
     (void)c;
-    if (size < sizeof(state) || !FMUState) return fmi3Error;
-    memcpy(serializedState, FMUState, sizeof(state));
-    return fmi3OK;
+    return state_serialize(FMUState, serializedState, size) ? fmi3Error : fmi3OK;
 }
 FMI_EXPORT fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte serializedState[],
                                               size_t size, fmi3FMUState *FMUState)
 {
-    state *copy;
     (void)c;
-    if (size != sizeof(state)) return fmi3Error;
-    copy = (state *)malloc(sizeof(state));
-    if (!copy) return fmi3Error;
-    memcpy(copy, serializedState, sizeof(state));
-    *FMUState = copy;
-    return fmi3OK;
+    return state_deserialize(serializedState, size, FMUState, calloc) ? fmi3Error : fmi3OK;
 }
 
 /* what a co-simulation FMU without events, clocks or derivatives refuses */
