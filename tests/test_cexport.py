@@ -127,3 +127,33 @@ def test_the_command_line_writes_the_folder_whole(tmp_path, capsys):
     assert main(["export-c", "robust-switching", "--out", str(out)]) == 2   # no --overwrite
     assert "--overwrite" in capsys.readouterr().err
     assert main(["export-c", "robust-switching", "--out", str(out), "--overwrite"]) == 0
+
+
+def test_division_is_pythons_true_division_even_of_integer_slots(tmp_path):
+    """H.count / H.n of two int64 slots is 0.5 in Python (and numba), not C's 0: the
+    translation divides as doubles; compiled and called through ctypes."""
+    import ctypes
+
+    from pneumadrive.cexport.translate import RecType, struct_text
+
+    def ratio(H, x):
+        r = H.count / H.n
+        H.count += 1
+        return r + x / 4
+
+    rec = RecType("rec", np.dtype([("count", "<i8"), ("n", "<i8")]))
+    tr = Translator()
+    f = tr.function(ratio, (rec, "double"))
+    source = ("#include <math.h>\n#include <stdint.h>\n" + struct_text(rec) + "\n"
+              + "\n".join(x.text for x in tr.order)
+              + f"\ndouble call(int64_t count, int64_t n, double x)\n{{\n"
+              f"    rec H = {{count, n}};\n    return {f.name}(&H, x);\n}}\n")
+    (tmp_path / "r.c").write_text(source)
+    lib = tmp_path / "r.so"
+    done = subprocess.run([compiler(), *CFLAGS, "-shared", "-fPIC", "-o", str(lib),
+                           str(tmp_path / "r.c"), "-lm"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    call = ctypes.CDLL(str(lib)).call
+    call.restype = ctypes.c_double
+    call.argtypes = [ctypes.c_int64, ctypes.c_int64, ctypes.c_double]
+    assert call(1, 2, 1.0) == 1 / 2 + 1.0 / 4

@@ -238,7 +238,8 @@ class _Body:
             if op is None:
                 self.fail(s, "this augmented assignment")
             target = self.target(s.target)
-            self.emit(d, f"{target} = {target} {op} {self.expr(s.value)};")
+            left = f"(double){target}" if op == "/" else target
+            self.emit(d, f"{target} = {left} {op} {self.expr(s.value)};")
             return
         if isinstance(s, ast.If):
             self.emit(d, f"if ({self.expr(s.test)}) {{")
@@ -383,6 +384,8 @@ class _Body:
             op = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/"}.get(type(e.op))
             if op is None:
                 self.fail(e, f"the operator {type(e.op).__name__}")
+            if op == "/":   # Python's true division, also of two integer slots
+                return f"((double){a} / {b})"
             return f"({a} {op} {b})"
         if isinstance(e, ast.UnaryOp):
             if isinstance(e.op, ast.USub):
