@@ -467,9 +467,9 @@ def simulate(bench: Bench, inputs: Controller | np.ndarray | Callable[[float], t
                 if blamed is None:
                     raise
                 raise blamed from exc
-                if every > 1:
-                    info["record_every"] = every
-                    info["control_sample_time"] = sample_time
+            if every > 1:   # kept every Nth sample (the chunked path)
+                info["record_every"] = every
+                info["control_sample_time"] = sample_time
             if guarded:
                 info["guard"] = trip_report(GM, float(sample_time), GD)
         else:
