@@ -1,14 +1,17 @@
-"""FMUs: the drive and a scenario's controller as FMI 2.0 or 3.0 co-simulation units.
+"""FMUs: a scenario's drive, its controller or its closed loop as FMI 2.0 or 3.0
+co-simulation units.
 
 ``export_fmu("drive", "paper-fig10", "drive.fmu")`` packs a scenario's drive (its bench,
-sample time, Runge-Kutta steps, measurement chain) or its controller (law, supervisor,
-identified control model) as an FMU for Simulink, Amesim, Dymola, OpenModelica or fmpy,
-through pythonfmu (FMI 2.0) or pythonfmu3 (FMI 3.0), the optional extra
-``pneumadrive[fmi]``.
+sample time, Runge-Kutta steps, measurement chain), its controller (law, supervisor,
+identified control model) or both in one (``"closed-loop"``, FMI 2.0) as an FMU for
+Simulink, Amesim, Dymola, OpenModelica or fmpy, through pythonfmu (FMI 2.0) or
+pythonfmu3 (FMI 3.0), the optional extra ``pneumadrive[fmi]``.
 
 The limit, plainly: a pythonfmu FMU holds a script, not compiled code; its binary runs
 the Python of the machine that loads it, which must have pneumadrive (this version) and
-its dependencies installed. The FMU is the interface, the simulator is the host's.
+its dependencies installed. The FMU is the interface, the simulator is the host's. The
+controller alone also exports as compiled C with no Python inside (``binary=True``:
+:mod:`pneumadrive.fmi.binary`).
 
 The drive's variables: inputs u_P, u_N [V]; outputs the true signals (y, v, a, p_P, p_N,
 T_P, T_N, x_P, x_N, F_a, F_f, the friction mode) and the measured ones (y_meas ... p_N_meas);
@@ -93,11 +96,13 @@ def _builder(fmi: str):
 
 def export_fmu(kind: str, scenario, out, *, fmi: str = "2.0", overwrite: bool = False,
                binary: bool = False) -> Path:
-    """Write the FMU of a scenario's drive or controller to ``out`` (a ``.fmu`` path).
+    """Write the FMU of a scenario's drive, controller or closed loop to ``out`` (a
+    ``.fmu`` path).
 
     Parameters
     ----------
-    kind : "drive" or "controller"
+    kind : "drive", "controller" or "closed-loop" (drive, chain and controller in one,
+        no inputs; FMI 2.0)
     scenario : Scenario, or a scenario's name or file
     out : path ending in ``.fmu``; an existing file is refused unless ``overwrite``
     fmi : "2.0" (pythonfmu) or "3.0" (pythonfmu3)
